@@ -1,0 +1,146 @@
+"""Methods chosen by name. Each method package registers itself on import.
+
+A method is a function ``solve(problem, options, guess) -> SolveResult`` plus a frozen
+options dataclass. ``solve`` below is what callers use: it looks the method up, runs it,
+turns any exception into a failed result, and attaches the common evaluator's verdict.
+"""
+
+from __future__ import annotations
+
+import importlib
+import time
+import traceback
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from typing import Any
+
+from gaitbench.problems.errors import GaitbenchError
+from gaitbench.problems.problem import Problem
+from gaitbench.problems.result import SolveResult
+
+_PACKAGES = ("collocation", "pmp", "scp")
+
+
+class MethodError(GaitbenchError, KeyError):
+    """Unknown method name or bad options for a method."""
+
+    def __str__(self) -> str:
+        return str(self.args[0]) if self.args else "method error"
+
+
+@dataclass(frozen=True)
+class MethodSpec:
+    """A registered method."""
+
+    name: str
+    """Registry name."""
+    options: type
+    """Frozen dataclass of its options (constructible with no arguments)."""
+    run: Callable[..., SolveResult]
+    """run(problem, options, guess) -> SolveResult without evaluation."""
+    description: str = ""
+    """One line for ``gaitbench --help`` and reports."""
+
+
+_REGISTRY: dict[str, MethodSpec] = {}
+
+
+def register(spec: MethodSpec) -> MethodSpec:
+    """Add a method to the registry (called by each method package on import)."""
+    _REGISTRY[spec.name] = spec
+    return spec
+
+
+def _load_all() -> None:
+    for pkg in _PACKAGES:
+        try:
+            importlib.import_module(f"gaitbench.methods.{pkg}")
+        except ImportError as exc:  # a method whose dependencies are missing is not offered
+            if f"gaitbench.methods.{pkg}" in str(exc) or exc.name is None:
+                raise
+            continue
+
+
+def available() -> list[str]:
+    """Names of the registered methods."""
+    _load_all()
+    return sorted(_REGISTRY)
+
+
+def get(name: str) -> MethodSpec:
+    """The method registered as ``name``.
+
+    Raises:
+        MethodError: unknown name; the message lists the valid ones.
+    """
+    _load_all()
+    if name not in _REGISTRY:
+        raise MethodError(f"unknown method {name!r}; valid methods: {sorted(_REGISTRY)}")
+    return _REGISTRY[name]
+
+
+def solve(
+    problem: Problem,
+    method: str,
+    options: Any = None,
+    guess: SolveResult | None = None,
+    evaluate: bool = True,
+) -> SolveResult:
+    """Solve ``problem`` with the named method and judge the result.
+
+    Never raises for a solver failure: an exception inside the method becomes a result with
+    ``success=False``, ``status='error'`` and the exception text in ``message``.
+
+    Args:
+        problem: the problem to solve.
+        method: registry name.
+        options: the method's options dataclass (None: its defaults).
+        guess: an earlier result to start from (methods use what they can of it).
+        evaluate: attach the common evaluator's verdict.
+
+    Raises:
+        MethodError: unknown method or options of the wrong type.
+    """
+    spec = get(method)
+    if options is None:
+        options = spec.options()
+    if not isinstance(options, spec.options):
+        raise MethodError(
+            f"method {method!r} takes {spec.options.__name__} options, got {type(options).__name__}"
+        )
+    t0 = time.perf_counter()
+    try:
+        result = spec.run(problem, options, guess)
+    except Exception as exc:  # a failure is a result, never a crash of the suite
+        result = SolveResult(
+            scenario=problem.name,
+            method=method,
+            success=False,
+            status="error",
+            message=f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=5)}",
+            options=_plain(options),
+            stats={"total_s": time.perf_counter() - t0},
+        )
+    if evaluate and result.solution is not None:
+        from gaitbench.problems.evaluator import evaluate as judge
+
+        try:
+            result = replace(result, evaluation=judge(problem, result.solution))
+        except Exception as exc:
+            result = replace(
+                result,
+                message=(result.message + f"\nevaluator failed: {type(exc).__name__}: {exc}"),
+            )
+    return result
+
+
+def _plain(options: Any) -> dict[str, Any]:
+    from dataclasses import asdict, is_dataclass
+    from enum import Enum
+
+    if not is_dataclass(options):
+        return {}
+    out = {}
+    for k, v in asdict(options).items():
+        out[k] = v.value if isinstance(v, Enum) else v
+    return out

@@ -1,0 +1,15 @@
+"""The shared BIP biped problem: model, scenarios, constraints, cost and the evaluator.
+
+Nothing here knows about any solution method.
+"""
+
+from .errors import BoundaryError, GaitbenchError, ModelError, ScenarioError
+from .problem import Problem, paper_problem
+from .result import Costate, Evaluation, Solution, SolveResult
+from .scenario import PAPER_SCENARIOS, Scenario, get_scenario, load_scenario, paper_scenario
+
+__all__ = [
+    "BoundaryError", "Costate", "Evaluation", "GaitbenchError", "ModelError", "PAPER_SCENARIOS",
+    "Problem", "Scenario", "ScenarioError", "Solution", "SolveResult", "get_scenario",
+    "load_scenario", "paper_problem", "paper_scenario",
+]

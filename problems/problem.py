@@ -1,0 +1,187 @@
+"""The optimal control problem of one scenario (paper section 4), method-agnostic.
+
+``Problem`` holds the scenario's model, its full end states (eqs. 16-21) and the cost and
+constraint functions as CasADi ``Function``s. Methods read these; they never re-type an
+equation. Units: SI state x = (qa, p) and torques Q unless a name says 'scaled'.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import casadi as ca
+import numpy as np
+
+from .boundary import EndData, EndState, solve_end
+from .constraints import collision_curve, exact_penalty, joint_bound_rows, obstacle_coefficients
+from .errors import ScenarioError
+from .model import BipedModel, full_model
+from .scenario import Scenario
+
+
+def stance_angles(scenario: Scenario) -> tuple[float, float]:
+    """q1 at toe-off and heel-touch (rad).
+
+    Unless the scenario gives them, the constant-rate rule of docs/choices.md: the stance
+    shin sweeps symmetrically about the vertical (q1^i + q1^f = pi) through the angle it
+    would cover at the mean of its two end rates, q1^i - q1^f = -(q1'^i + q1'^f) T / 2.
+    """
+    if scenario.q1 is not None:
+        return scenario.q1
+    sweep = -0.5 * (scenario.dq1[0] + scenario.dq1[1]) * scenario.duration
+    return (0.5 * (math.pi + sweep), 0.5 * (math.pi - sweep))
+
+
+class Problem:
+    """Scenario + model + end states + cost and constraint functions.
+
+    Attributes:
+        scenario, model (BipedModel), n (active joints)
+        start, end: EndState (full q, dq); x0, xf: SI states (qa, p) of eq. (12)
+        state_constraints: Function qa -> h (N_h), h <= 0: joint bounds (23), clearance (25)
+        h_names, h_margin (b_i), h_weight (zeta_i): per row of h
+        penalty: Function qa -> r/2 sum zeta h+^2 (integrand of eq. 32, per unit tau)
+        lagrangian_scaled: Function u -> 1/2 sum xi nu^2 u^2 (eq. 31, per unit tau)
+        stage_cost: Function Q -> the same per unit t, for torques in N m
+        torque_max: (n,) limits of the active joints
+    """
+
+    def __init__(self, scenario: Scenario):
+        self.scenario = sc = scenario
+        f = full_model()
+        self.model = BipedModel(
+            sc.active, sc.locked, tuple(sc.torque_max[j] for j in sc.active)
+        )
+        self.n = n = self.model.n
+        self.torque_max = np.array(self.model.torque_max)
+        self.xi = np.array([sc.xi[j] for j in sc.active])
+        q1 = stance_angles(sc)
+        foot_length = f.params.foot.length
+        self.start_data = EndData(
+            "D", -sc.step_length, q1[0], sc.dq1[0], sc.q2[0], sc.dq2[0], sc.q6[0], sc.dq6[0],
+            sc.alpha, sc.knee[0],
+        )
+        self.end_data = EndData(
+            "C", sc.step_length - foot_length, q1[1], sc.dq1[1], sc.q2[1], sc.dq2[1], sc.q6[1],
+            sc.dq6[1], sc.alpha, sc.knee[1],
+        )
+        label = sc.source or sc.name
+        self.start: EndState = solve_end(f, self.start_data, f"{label}: toe-off (eq. 16)")
+        self.end: EndState = solve_end(f, self.end_data, f"{label}: heel-touch (eq. 17)")
+        idx = list(sc.active)
+        self.x0 = self._state(self.start.q[idx], self.start.dq[idx])
+        self.xf = self._state(self.end.q[idx], self.end.dq[idx])
+        self._check_bounds(label)
+
+        # Collision zone from D^i to C^f (section 5.1.2); flat ground when h = 0.
+        self.obstacle_start = self.start_data.x
+        self.obstacle_span = self.end_data.x - self.start_data.x
+        self.obstacle_coeffs = obstacle_coefficients(
+            self.obstacle_span, sc.obstacle_peak * self.obstacle_span, sc.obstacle_height
+        )
+        self._build_functions()
+
+    def _state(self, qa: np.ndarray, dqa: np.ndarray) -> np.ndarray:
+        M = np.array(self.model.mass_matrix(qa))
+        return np.concatenate([qa, M @ dqa])
+
+    def _check_bounds(self, label: str):
+        for j, (lo, hi) in self.scenario.bounds.items():
+            for end, st in (("toe-off", self.start), ("heel-touch", self.end)):
+                if not lo - 1e-12 <= st.q[j] <= hi + 1e-12:
+                    raise ScenarioError(
+                        f"{label}: field 'limits.bounds_deg.q{j + 1}': the {end} posture has "
+                        f"q{j + 1} = {math.degrees(st.q[j]):.2f} deg, outside "
+                        f"[{math.degrees(lo):.1f}, {math.degrees(hi):.1f}]"
+                    )
+
+    def phi(self, x):
+        """Collision curve phi(x) of eq. (24) for this scenario (0 on flat ground)."""
+        if self.scenario.obstacle_height == 0.0:
+            return 0.0 * x
+        return collision_curve(x, self.obstacle_start, self.obstacle_span, self.obstacle_coeffs)
+
+    def _build_functions(self):
+        sc, n, m = self.scenario, self.n, self.model
+        qa = ca.SX.sym("qa", n)
+        rows, names, margin, weight = [], [], [], []
+        for k, sign, limit, name in joint_bound_rows(sc.bounds, sc.active):
+            rows.append(sign * (qa[k] - limit))
+            names.append(name)
+            margin.append(sc.penalty.b_joint)
+            weight.append(sc.penalty.zeta_joint)
+        _, _, C, D, M = m.points(qa)
+        pts = {"C": C, "D": D, "M": M}
+        for name in sc.clearance_points:
+            P = pts[name]
+            rows.append(self.phi(P[0]) - P[1])
+            names.append(f"clearance_{name}")
+            margin.append(sc.penalty.b_clearance_m)
+            weight.append(sc.penalty.zeta_clearance)
+        h = ca.vertcat(*rows)
+        self.h_names = tuple(names)
+        self.h_margin = np.array(margin)
+        self.h_weight = np.array(weight)
+        self.state_constraints = ca.Function("state_constraints", [qa], [h], ["qa"], ["h"])
+        self.penalty = ca.Function(
+            "penalty",
+            [qa],
+            [exact_penalty(h, ca.DM(self.h_margin), ca.DM(self.h_weight), sc.penalty.r)],
+            ["qa"],
+            ["P"],
+        )
+        u = ca.SX.sym("u", n)
+        nu = np.array(m.scaling.nu)
+        Lu = 0.5 * ca.sum1(ca.DM(self.xi * nu**2) * u**2)
+        self.lagrangian_scaled = ca.Function("lagrangian_scaled", [u], [Lu], ["u"], ["L"])
+        Q = ca.SX.sym("Q", n)
+        LQ = self.lagrangian_scaled(Q / ca.DM(self.torque_max)) / m.scaling.time
+        self.stage_cost = ca.Function("stage_cost", [Q], [LQ], ["Q"], ["L"])
+
+    @property
+    def duration(self) -> float:
+        """Swing time T (s)."""
+        return self.scenario.duration
+
+    @property
+    def name(self) -> str:
+        """Scenario name."""
+        return self.scenario.name
+
+    def hip_x(self, qa) -> float:
+        """Horizontal position of the hip O3 (m)."""
+        O = np.array(self.model.points(qa)[0])
+        return float(O[0, 2])
+
+    def initial_guess(self, K: int) -> tuple[np.ndarray, np.ndarray]:
+        """A method-neutral guess on K uniform nodes: joint angles interpolated linearly
+        between the end postures (momenta from the implied rates), torques that hold the
+        interpolated posture against gravity.
+
+        Returns:
+            (x (K, 2n), Q (K, n)).
+        """
+        n = self.n
+        s = np.linspace(0.0, 1.0, K)
+        qa0, qaf = self.x0[:n], self.xf[:n]
+        qa = qa0[None, :] + s[:, None] * (qaf - qa0)[None, :]
+        dqa = np.repeat(((qaf - qa0) / self.duration)[None, :], K, axis=0)
+        x = np.zeros((K, 2 * n))
+        Q = np.zeros((K, n))
+        for k in range(K):
+            x[k] = self._state(qa[k], dqa[k])
+            Q[k] = np.array(self.model.potential_gradient(qa[k])).ravel()
+        return x, np.clip(Q, -self.torque_max, self.torque_max)
+
+
+@functools.lru_cache(maxsize=32)
+def _cached(name: str) -> Problem:
+    from .scenario import paper_scenario
+
+    return Problem(paper_scenario(name))
+
+
+def paper_problem(name: str) -> Problem:
+    """The (cached) problem of a bundled paper scenario."""
+    return _cached(name)

@@ -1,0 +1,411 @@
+"""Scenarios: the data of one swing step, as TOML files validated on load.
+
+A scenario file states the paper's data (step length, swing time, stance-ankle rates, locked
+joints) and every value the paper leaves unstated, each with the reason in a comment; the
+table in docs/choices.md collects them. Defaults below apply to user files that omit a field
+and are the same values the paper scenarios state. Angles are in degrees in files, radians
+in memory.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from .errors import ScenarioError
+
+SCHEMA = 1
+JOINTS = 6
+
+DEFAULT_TORQUE_MAX = 150.0
+"""N m at every joint: see docs/choices.md (one limit for all joints keeps nu_i = 1)."""
+DEFAULT_ALPHA_DEG = 90.0
+"""Upright trunk at both ends (eq. 19: 'alpha equal or close to pi/2')."""
+DEFAULT_BETA_DEG = -12.0
+"""Locked swing ankle: the angle that maximises the smaller end reach margin of Table I."""
+DEFAULT_BOUNDS_DEG = {5: (-120.0, 15.0)}
+"""Joint bounds of eq. (22), 1-based joint -> (min, max) deg; the swing knee only."""
+
+
+@dataclass(frozen=True)
+class PaperReference:
+    """The paper's published values for a scenario (for reports only, never for solving)."""
+
+    table: str = ""
+    """Paper table ('I'..'V') or section."""
+    figures: str = ""
+    """Paper figure numbers of the motion, torques and reactions."""
+    energy_J: float = math.nan
+    """Published energy expenditure E (J)."""
+    mean_speed_kmh: float = math.nan
+    """Published mean speed v-bar (km/h)."""
+    single_support_pct: float = math.nan
+    """Published single-support percentage P."""
+
+
+@dataclass(frozen=True)
+class Penalty:
+    """Exact penalty of eq. (32): J_r = J + r/2 int h+' D_h h+ dt, h+ = max(0, h + b)."""
+
+    r: float = 1.0e4
+    """Penalty multiplier r."""
+    b_clearance_m: float = 0.0
+    """Margin b_i of the clearance/obstacle constraints (m)."""
+    b_joint_deg: float = 0.0
+    """Margin b_i of the joint bounds (deg in files, rad in ``b_joint``)."""
+    zeta_clearance: float = 1.0
+    """Weight zeta_i of a clearance constraint (per m^2)."""
+    zeta_joint: float = 1.0
+    """Weight zeta_i of a joint bound (per rad^2)."""
+
+    @property
+    def b_joint(self) -> float:
+        """Joint-bound margin in rad."""
+        return math.radians(self.b_joint_deg)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One swing step: the paper's data plus our stated choices. Immutable, validated."""
+
+    name: str
+    """Short identifier (file stem of the paper scenarios)."""
+    title: str
+    """One-line description."""
+    step_length: float
+    """L (m), eqs. (16)-(17)."""
+    duration: float
+    """T = t_f - t_i (s)."""
+    dq1: tuple[float, float]
+    """Stance-ankle rate at toe-off and heel-touch (rad/s), eq. (20)."""
+    active: tuple[int, ...]
+    """Active joints, 0-based (joint i of the paper is i - 1)."""
+    q1: tuple[float, float] | None = None
+    """Stance-ankle angle at both ends (rad); None: the constant-rate rule of docs/choices."""
+    q2: tuple[float, float] = (0.0, 0.0)
+    """Stance-knee angle at both ends (rad)."""
+    dq2: tuple[float, float] = (0.0, 0.0)
+    """Stance-knee rate at both ends (rad/s)."""
+    q6: tuple[float, float] = (math.radians(DEFAULT_BETA_DEG),) * 2
+    """Swing-ankle angle at both ends (rad); the constant beta when it is locked."""
+    dq6: tuple[float, float] = (0.0, 0.0)
+    """Swing-ankle rate at both ends (rad/s)."""
+    alpha: float = math.radians(DEFAULT_ALPHA_DEG)
+    """Absolute trunk angle at both ends (rad), eq. (19)."""
+    knee: tuple[str, str] = ("counter", "flexed")
+    """Swing-knee branch at toe-off and heel-touch (see boundary.KNEE_BRANCHES)."""
+    torque_max: tuple[float, ...] = (DEFAULT_TORQUE_MAX,) * JOINTS
+    """Q_i^max (N m) per joint, eq. (26); entries of locked joints are ignored."""
+    xi: tuple[float, ...] = (1.0,) * JOINTS
+    """Weights xi_i of eq. (31) per joint."""
+    bounds: dict[int, tuple[float, float]] = field(
+        default_factory=lambda: {
+            j - 1: (math.radians(lo), math.radians(hi)) for j, (lo, hi) in DEFAULT_BOUNDS_DEG.items()
+        }
+    )
+    """Joint bounds of eq. (22): 0-based joint -> (min, max) rad."""
+    clearance_points: tuple[str, ...] = ("C", "D", "M")
+    """Sole points kept above the ground/obstacle curve, eq. (25)."""
+    obstacle_height: float = 0.0
+    """h of eq. (24) (m); 0 for flat ground."""
+    obstacle_peak: float = 0.5
+    """Position of the peak as a fraction c/l of the span D^i..C^f (0.5 in section 5.1.2)."""
+    penalty: Penalty = field(default_factory=Penalty)
+    """Exact-penalty data of eq. (32)."""
+    paper: PaperReference = field(default_factory=PaperReference)
+    """The paper's published values."""
+    source: str = ""
+    """File the scenario was read from."""
+    notes: str = ""
+    """Free text carried into reports."""
+
+    @property
+    def locked(self) -> dict[int, float]:
+        """Locked joints (0-based) -> constant angle (rad)."""
+        ends = {1: self.q2, 5: self.q6}
+        return {j: ends[j][0] for j in range(JOINTS) if j not in self.active}
+
+    @property
+    def dof(self) -> int:
+        """Number of active joints n."""
+        return len(self.active)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Every resolved parameter as plain values (for logs and reports)."""
+        from dataclasses import asdict
+
+        d = asdict(self)
+        d["bounds"] = {str(k + 1): list(v) for k, v in self.bounds.items()}
+        d["active"] = [j + 1 for j in self.active]
+        return d
+
+
+def _where(source: str, key: str) -> str:
+    return f"{source}: field '{key}'"
+
+
+class _Reader:
+    """Typed access to a parsed TOML table with messages naming file and field."""
+
+    def __init__(self, data: dict[str, Any], source: str, prefix: str = ""):
+        self.data = data
+        self.source = source
+        self.prefix = prefix
+        self.used: set[str] = set()
+
+    def key(self, k: str) -> str:
+        return f"{self.prefix}{k}"
+
+    def table(self, k: str, required: bool = False) -> _Reader:
+        v = self.data.get(k)
+        self.used.add(k)
+        if v is None:
+            if required:
+                raise ScenarioError(f"{self.source}: missing table [{self.key(k)}]")
+            v = {}
+        if not isinstance(v, dict):
+            raise ScenarioError(f"{_where(self.source, self.key(k))} must be a table")
+        return _Reader(v, self.source, f"{self.key(k)}.")
+
+    def number(self, k: str, default: float | None = None, *, positive=False, nonneg=False,
+               required=False) -> float:
+        self.used.add(k)
+        if k not in self.data:
+            if required or default is None:
+                raise ScenarioError(f"{self.source}: missing required field '{self.key(k)}'")
+            return float(default)
+        v = self.data[k]
+        if isinstance(v, bool) or not isinstance(v, int | float):
+            raise ScenarioError(f"{_where(self.source, self.key(k))} must be a number, got {v!r}")
+        v = float(v)
+        if not math.isfinite(v):
+            raise ScenarioError(f"{_where(self.source, self.key(k))} must be finite, got {v}")
+        if positive and v <= 0:
+            raise ScenarioError(f"{_where(self.source, self.key(k))} must be > 0, got {v}")
+        if nonneg and v < 0:
+            raise ScenarioError(f"{_where(self.source, self.key(k))} must be >= 0, got {v}")
+        return v
+
+    def optional_number(self, k: str) -> float | None:
+        return self.number(k) if k in self.data else None
+
+    def string(self, k: str, default: str | None = None, choices: tuple[str, ...] = ()) -> str:
+        self.used.add(k)
+        if k not in self.data:
+            if default is None:
+                raise ScenarioError(f"{self.source}: missing required field '{self.key(k)}'")
+            return default
+        v = self.data[k]
+        if not isinstance(v, str):
+            raise ScenarioError(f"{_where(self.source, self.key(k))} must be a string, got {v!r}")
+        if choices and v not in choices:
+            raise ScenarioError(
+                f"{_where(self.source, self.key(k))} must be one of {list(choices)}, got {v!r}"
+            )
+        return v
+
+    def numbers(self, k: str, default: tuple[float, ...], length: int, **kw) -> tuple[float, ...]:
+        self.used.add(k)
+        if k not in self.data:
+            return tuple(default)
+        v = self.data[k]
+        if not isinstance(v, list) or len(v) != length:
+            raise ScenarioError(
+                f"{_where(self.source, self.key(k))} must be a list of {length} numbers, got {v!r}"
+            )
+        sub = _Reader({str(i): x for i, x in enumerate(v)}, self.source, f"{self.key(k)}[")
+        out = []
+        for i in range(length):
+            sub.prefix = f"{self.key(k)}["
+            x = sub.number(str(i), **kw)
+            out.append(x)
+        return tuple(out)
+
+    def check_unknown(self, allowed: set[str] | None = None):
+        extra = set(self.data) - (allowed if allowed is not None else self.used)
+        if extra:
+            raise ScenarioError(
+                f"{self.source}: unknown field(s) {sorted(self.key(e) for e in extra)}"
+            )
+
+
+def parse_scenario(data: dict[str, Any], source: str = "<dict>") -> Scenario:
+    """Validate a parsed scenario document and build the ``Scenario``.
+
+    Raises:
+        ScenarioError: naming ``source`` and the offending field.
+    """
+    top = _Reader(data, source)
+    schema = top.number("schema", SCHEMA)
+    if schema != SCHEMA:
+        raise ScenarioError(f"{_where(source, 'schema')}: unsupported version {schema:g}")
+    name = top.string("name")
+    title = top.string("title", name)
+    notes = top.string("notes", "")
+
+    step = top.table("step", required=True)
+    L = step.number("length_m", required=True, positive=True)
+    T = step.number("duration_s", required=True, positive=True)
+    dq1 = (step.number("dq1_initial", required=True), step.number("dq1_final", required=True))
+    step.check_unknown()
+
+    jt = top.table("joints")
+    active_raw = jt.data.get("active", [1, 3, 4, 5])
+    jt.used.add("active")
+    if (
+        not isinstance(active_raw, list)
+        or not all(isinstance(j, int) and not isinstance(j, bool) for j in active_raw)
+        or sorted(set(active_raw)) != sorted(active_raw)
+        or not set(active_raw) <= {1, 2, 3, 4, 5, 6}
+        or not {1, 3, 4, 5} <= set(active_raw)
+    ):
+        raise ScenarioError(
+            f"{_where(source, 'joints.active')} must list distinct joints from 1..6 including "
+            f"1, 3, 4, 5 (only the stance knee 2 and swing ankle 6 can be locked), got {active_raw!r}"
+        )
+    active = tuple(sorted(j - 1 for j in active_raw))
+    alpha = math.radians(jt.number("alpha_deg", DEFAULT_ALPHA_DEG))
+    beta = jt.number("beta_deg", DEFAULT_BETA_DEG)
+
+    def pair(prefix: str, default: float, deg: bool) -> tuple[float, float]:
+        unit = "_deg" if deg else ""
+        a = jt.number(f"{prefix}_initial{unit}", default)
+        b = jt.number(f"{prefix}_final{unit}", default)
+        return (math.radians(a), math.radians(b)) if deg else (a, b)
+
+    q2 = pair("q2", 0.0, True)
+    dq2 = pair("dq2", 0.0, False)
+    q6 = pair("q6", beta, True)
+    dq6 = pair("dq6", 0.0, False)
+    for j, (qq, dd) in {1: (q2, dq2), 5: (q6, dq6)}.items():
+        if j not in active and (qq[0] != qq[1] or dd != (0.0, 0.0)):
+            raise ScenarioError(
+                f"{source}: joint {j + 1} is locked, so q{j + 1} must be equal at both ends and "
+                f"its rates zero (fields joints.q{j + 1}_*/dq{j + 1}_*)"
+            )
+    q1i, q1f = jt.optional_number("q1_initial_deg"), jt.optional_number("q1_final_deg")
+    if (q1i is None) != (q1f is None):
+        raise ScenarioError(
+            f"{source}: give both joints.q1_initial_deg and joints.q1_final_deg, or neither "
+            "(then the constant-rate rule of docs/choices.md applies)"
+        )
+    q1 = None if q1i is None else (math.radians(q1i), math.radians(q1f))
+    knee = (
+        jt.string("toe_off_knee", "counter", ("flexed", "counter")),
+        jt.string("heel_touch_knee", "flexed", ("flexed", "counter")),
+    )
+    jt.check_unknown()
+
+    lim = top.table("limits")
+    tmax = lim.numbers("torque_max_Nm", (DEFAULT_TORQUE_MAX,) * JOINTS, JOINTS, positive=True)
+    bt = lim.table("bounds_deg")
+    bounds: dict[int, tuple[float, float]] = {}
+    raw_bounds = bt.data if bt.data else {f"q{j}": list(v) for j, v in DEFAULT_BOUNDS_DEG.items()}
+    for k, v in raw_bounds.items():
+        if k not in {f"q{j}" for j in range(1, 7)}:
+            raise ScenarioError(f"{_where(source, 'limits.bounds_deg.' + k)}: unknown joint")
+        sub = _Reader({"min": v[0], "max": v[1]} if isinstance(v, list) and len(v) == 2 else {},
+                      source, f"limits.bounds_deg.{k}.")
+        lo, hi = sub.number("min"), sub.number("max")
+        if lo >= hi:
+            raise ScenarioError(f"{_where(source, 'limits.bounds_deg.' + k)}: min must be < max")
+        bounds[int(k[1:]) - 1] = (math.radians(lo), math.radians(hi))
+        bt.used.add(k)
+    lim.check_unknown()
+
+    cost = top.table("cost")
+    xi = cost.numbers("xi", (1.0,) * JOINTS, JOINTS, positive=True)
+    cost.check_unknown()
+
+    cl = top.table("clearance")
+    pts_raw = cl.data.get("points", ["C", "D", "M"])
+    cl.used.add("points")
+    if not isinstance(pts_raw, list) or not pts_raw or not set(pts_raw) <= {"C", "D", "M"}:
+        raise ScenarioError(
+            f"{_where(source, 'clearance.points')} must be a non-empty list from ['C','D','M']"
+        )
+    obstacle_height = cl.number("obstacle_height_m", 0.0, nonneg=True)
+    obstacle_peak = cl.number("obstacle_peak", 0.5, positive=True)
+    if obstacle_peak >= 1.0:
+        raise ScenarioError(f"{_where(source, 'clearance.obstacle_peak')} must be in (0, 1)")
+    cl.check_unknown()
+
+    pen = top.table("penalty")
+    penalty = Penalty(
+        r=pen.number("r", Penalty.r, positive=True),
+        b_clearance_m=pen.number("b_clearance_m", Penalty.b_clearance_m, nonneg=True),
+        b_joint_deg=pen.number("b_joint_deg", Penalty.b_joint_deg, nonneg=True),
+        zeta_clearance=pen.number("zeta_clearance", Penalty.zeta_clearance, positive=True),
+        zeta_joint=pen.number("zeta_joint", Penalty.zeta_joint, positive=True),
+    )
+    pen.check_unknown()
+
+    pp = top.table("paper")
+    paper = PaperReference(
+        table=pp.string("table", ""),
+        figures=pp.string("figures", ""),
+        energy_J=pp.number("energy_J", math.nan) if "energy_J" in pp.data else math.nan,
+        mean_speed_kmh=pp.number("mean_speed_kmh", math.nan) if "mean_speed_kmh" in pp.data
+        else math.nan,
+        single_support_pct=pp.number("single_support_pct", math.nan)
+        if "single_support_pct" in pp.data else math.nan,
+    )
+    pp.check_unknown()
+    top.check_unknown()
+
+    return Scenario(
+        name=name, title=title, step_length=L, duration=T, dq1=dq1, active=active, q1=q1,
+        q2=q2, dq2=dq2, q6=q6, dq6=dq6, alpha=alpha, knee=knee, torque_max=tmax, xi=xi,
+        bounds=bounds, clearance_points=tuple(pts_raw), obstacle_height=obstacle_height,
+        obstacle_peak=obstacle_peak, penalty=penalty, paper=paper, source=source, notes=notes,
+    )
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario TOML file.
+
+    Raises:
+        ScenarioError: unreadable file, bad TOML, or a bad field (the message names both).
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ScenarioError(f"{path}: cannot read scenario file ({exc.strerror})") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
+    return parse_scenario(data, str(path))
+
+
+PAPER_SCENARIOS = ("table1", "table2", "obstacle", "table3_heel_up", "table4_swing_ankle",
+                   "table5_flexed_knee")
+"""The six cases of the paper's section 5, in the paper's order."""
+
+
+def scenario_path(name: str) -> Path:
+    """Path of a bundled paper scenario file."""
+    return Path(str(resources.files("gaitbench.problems") / "scenarios" / f"{name}.toml"))
+
+
+def paper_scenario(name: str) -> Scenario:
+    """Load one of the bundled paper scenarios by name.
+
+    Raises:
+        ScenarioError: unknown name (the message lists the valid ones).
+    """
+    if name not in PAPER_SCENARIOS:
+        raise ScenarioError(f"unknown paper scenario {name!r}; valid: {list(PAPER_SCENARIOS)}")
+    return load_scenario(scenario_path(name))
+
+
+def get_scenario(name_or_path: str | Path) -> Scenario:
+    """A bundled scenario by name, or a scenario file by path."""
+    if str(name_or_path) in PAPER_SCENARIOS:
+        return paper_scenario(str(name_or_path))
+    return load_scenario(name_or_path)
