@@ -17,7 +17,9 @@ from dataclasses import dataclass, field
 GRAVITY = 9.81
 """Gravitational acceleration (m/s^2); the paper does not state it, 9.81 is the usual value."""
 
-JOINT_NAMES = ("stance_ankle", "stance_knee", "hip_stance", "hip_swing", "swing_knee", "swing_ankle")
+JOINT_NAMES = (
+    "stance_ankle", "stance_knee", "hip_stance", "hip_swing", "swing_knee", "swing_ankle"
+)
 """Joint i (1-based in the paper) is JOINT_NAMES[i-1]; q_i = angle(X_{i-1}, X_i)."""
 
 

@@ -53,7 +53,7 @@ class Problem:
         self.model = BipedModel(
             sc.active, sc.locked, tuple(sc.torque_max[j] for j in sc.active)
         )
-        self.n = n = self.model.n
+        self.n = self.model.n
         self.torque_max = np.array(self.model.torque_max)
         self.xi = np.array([sc.xi[j] for j in sc.active])
         q1 = stance_angles(sc)

@@ -70,6 +70,10 @@ class Evaluation:
     violations: dict[str, float]
     """Largest violation per constraint family: end_state, joint_bounds, clearance,
     torque_box, contact_A, contact_B (0 when met)."""
+    max_violation_mesh: float
+    """Largest violation at the method's own nodes (same units)."""
+    violations_mesh: dict[str, float]
+    """Per family, at the method's nodes."""
     dyn_consistency: float
     """|final heel position of the re-simulation - target| (m)."""
     resim_final_state_error: float
@@ -82,6 +86,10 @@ class Evaluation:
     """Smallest heel normal force on the stance foot (N), eq. (27)."""
     min_N_B: float
     """Smallest toe normal force (N)."""
+    resim_ok: bool
+    """False when the re-simulation itself failed (then the resim numbers are inf)."""
+    resim_message: str
+    """Why the re-simulation failed, or empty."""
     mean_speed_kmh: float
     """Mean horizontal hip speed over the swing (km/h), the paper's v-bar."""
     single_support_pct: float

@@ -104,7 +104,8 @@ class Scenario:
     """Weights xi_i of eq. (31) per joint."""
     bounds: dict[int, tuple[float, float]] = field(
         default_factory=lambda: {
-            j - 1: (math.radians(lo), math.radians(hi)) for j, (lo, hi) in DEFAULT_BOUNDS_DEG.items()
+            j - 1: (math.radians(lo), math.radians(hi))
+            for j, (lo, hi) in DEFAULT_BOUNDS_DEG.items()
         }
     )
     """Joint bounds of eq. (22): 0-based joint -> (min, max) rad."""
@@ -265,7 +266,8 @@ def parse_scenario(data: dict[str, Any], source: str = "<dict>") -> Scenario:
     ):
         raise ScenarioError(
             f"{_where(source, 'joints.active')} must list distinct joints from 1..6 including "
-            f"1, 3, 4, 5 (only the stance knee 2 and swing ankle 6 can be locked), got {active_raw!r}"
+            "1, 3, 4, 5 (only the stance knee 2 and swing ankle 6 can be locked), "
+            f"got {active_raw!r}"
         )
     active = tuple(sorted(j - 1 for j in active_raw))
     alpha = math.radians(jt.number("alpha_deg", DEFAULT_ALPHA_DEG))

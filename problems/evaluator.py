@@ -1,0 +1,264 @@
+"""The common evaluator: one judge, the same rules for every method.
+
+Given a ``Solution`` (nodes, states, torques and the method's own torque interpolant):
+
+1. Re-simulation: the Hamiltonian dynamics (eq. 10) integrated from the scenario's initial
+   state under the method's torque interpolant, interval by interval between the method's
+   nodes (DOP853, rtol = atol = 1e-10). Dynamic consistency is the distance between the
+   re-simulated final heel and its target (eq. 17).
+2. Sampling: a uniform fine grid of ``FINE_POINTS`` points. States between nodes are the
+   cubic Hermite interpolant of the node states and their time derivatives f(x, Q) (the
+   same for every method); torques come from the method's interpolant.
+3. Violations of every constraint, on the method's nodes ("mesh") and on the fine grid:
+   end conditions (eqs. 35: rad and rad/s), joint bounds (22, rad), clearance/obstacle (25,
+   m), torque box (26, as a fraction of Q_max), contact N_A, N_B >= 0 (29, N).
+4. Figures of merit: J (30-31), J_r (32), energy E (section 5.1), peak torques, minimum
+   normal forces, mean speed and single-support percentage.
+"""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .problem import Problem
+from .result import Evaluation, Solution
+
+FINE_POINTS = 2001
+"""Uniform samples over [0, T] (the issue asks for at least 1000)."""
+RESIM_TOL = 1e-10
+"""Relative and absolute tolerance of the re-simulation."""
+
+VIOLATION_FAMILIES = ("end_state", "joint_bounds", "clearance", "torque_box", "contact_A",
+                      "contact_B")
+
+
+class _Batch:
+    """Mapped (vectorised) model functions of one problem, built once."""
+
+    def __init__(self, problem: Problem):
+        m = problem.model
+        n = m.n
+        x = ca.SX.sym("x", 2 * n)
+        Q = ca.SX.sym("Q", n)
+        dq = m.velocity(x)
+        ddq = m.forward_dynamics(x[:n], dq, Q)
+        NA, NB, FX = m.contact(x[:n], dq, ddq, Q)
+        q6 = m.q_full(x[:n])
+        S = np.zeros((6, n))
+        for k, j in enumerate(m.active):
+            S[j, k] = 1.0
+        dq6 = ca.mtimes(S, dq)
+        ddq6 = ca.mtimes(S, ddq)
+        full = m.full
+        p6 = ca.mtimes(full.mass_matrix(q6), dq6)
+        tau6 = ca.mtimes(full.mass_matrix(q6), ddq6) + full.bias(q6, dq6)  # holding torques
+        tau6 = ca.vertcat(*[Q[m.active.index(j)] if j in m.active else tau6[j] for j in range(6)])
+        _, _, C, _, _ = m.points(x[:n])
+        O = m.points(x[:n])[0]
+        rows = [
+            problem.state_constraints(x[:n]),
+            problem.stage_cost(Q),
+            problem.penalty(x[:n]) / m.scaling.time,
+            ca.sum1(ca.fabs(dq * Q)),
+            NA, NB, FX, C, O[0, 2],
+        ]
+        out = ca.vertcat(*rows)
+        self.n_h = problem.state_constraints.size1_out(0)
+        self.sample = ca.Function("sample", [x, Q], [out, q6, dq6, p6, tau6, dq])
+        self.rhs = m.rhs
+        self.problem = problem
+
+    def evaluate(self, X: np.ndarray, Qs: np.ndarray) -> dict[str, np.ndarray]:
+        K = X.shape[0]
+        F = self.sample.map(K)
+        out, q6, dq6, p6, tau6, dq = (np.array(v) for v in F(X.T, Qs.T))
+        h = self.n_h
+        return {
+            "h": out[:h].T,
+            "stage": out[h],
+            "penalty": out[h + 1],
+            "power": out[h + 2],
+            "N_A": out[h + 3],
+            "N_B": out[h + 4],
+            "F_X": out[h + 5],
+            "C": out[h + 6 : h + 8].T,
+            "hip_x": out[h + 8],
+            "q": q6.T,
+            "dq": dq6.T,
+            "p": p6.T,
+            "tau": tau6.T,
+            "dqa": dq.T,
+        }
+
+
+def _batch(problem: Problem) -> _Batch:
+    cache = problem.__dict__.setdefault("_evaluator_batch", None)
+    if cache is None:
+        cache = _Batch(problem)
+        problem.__dict__["_evaluator_batch"] = cache
+    return cache
+
+
+def hermite_states(t_nodes, x_nodes, dx_nodes, t):
+    """Cubic Hermite interpolation of node states with their derivatives at times t."""
+    k = np.clip(np.searchsorted(t_nodes, t, side="right") - 1, 0, len(t_nodes) - 2)
+    h = t_nodes[k + 1] - t_nodes[k]
+    s = ((t - t_nodes[k]) / h)[:, None]
+    h = h[:, None]
+    h00 = 2 * s**3 - 3 * s**2 + 1
+    h10 = s**3 - 2 * s**2 + s
+    h01 = -2 * s**3 + 3 * s**2
+    h11 = s**3 - s**2
+    return (h00 * x_nodes[k] + h10 * h * dx_nodes[k]
+            + h01 * x_nodes[k + 1] + h11 * h * dx_nodes[k + 1])
+
+
+def resimulate(problem: Problem, solution: Solution, t_eval: np.ndarray):
+    """Integrate the dynamics from x0 under the solution's torque interpolant.
+
+    Returns:
+        (states at t_eval (len, 2n), final state (2n,), success flag, message).
+    """
+    rhs = _batch(problem).rhs
+    n = problem.n
+
+    def f(t, x):
+        return np.array(rhs(x, solution.torque(t))).ravel()
+
+    t_nodes = np.asarray(solution.t, dtype=float)
+    x = np.array(problem.x0, dtype=float)
+    states = np.full((len(t_eval), 2 * n), np.nan)
+    last = len(t_nodes) - 2
+    for k in range(last + 1):
+        a, b = t_nodes[k], t_nodes[k + 1]
+        sel = (t_eval >= a) & ((t_eval < b) | ((k == last) & (t_eval <= b)))
+        sol = solve_ivp(f, (a, b), x, method="DOP853", rtol=RESIM_TOL, atol=RESIM_TOL,
+                        dense_output=True)
+        if not sol.success or not np.all(np.isfinite(sol.y)):
+            return states, x, False, f"re-simulation failed at t = {a:.4f} s: {sol.message}"
+        if sel.any():
+            states[sel] = sol.sol(t_eval[sel]).T
+        x = sol.y[:, -1]
+    return states, x, True, ""
+
+
+def _trapz(y, t):
+    return float(np.trapezoid(y, t))
+
+
+def evaluate(problem: Problem, solution: Solution) -> Evaluation:
+    """Judge a solution by the common rules (module docstring).
+
+    Args:
+        problem: the problem the solution claims to solve.
+        solution: the method's motion.
+
+    Returns:
+        The ``Evaluation``.
+    """
+    batch = _batch(problem)
+    n = problem.n
+    T = problem.duration
+    t_nodes = np.asarray(solution.t, dtype=float)
+    X = np.asarray(solution.x, dtype=float)
+    Qn = np.asarray(solution.Q, dtype=float)
+    if not np.isclose(t_nodes[-1], T, rtol=1e-9, atol=1e-12) or t_nodes[0] != 0.0:
+        raise ValueError(f"solution grid spans [{t_nodes[0]}, {t_nodes[-1]}], expected [0, {T}]")
+
+    dX = np.array(batch.rhs.map(len(t_nodes))(X.T, Qn.T)).T
+    t_fine = np.linspace(0.0, T, FINE_POINTS)
+    X_fine = hermite_states(t_nodes, X, dX, t_fine)
+    X_fine[0], X_fine[-1] = X[0], X[-1]
+    Q_fine = np.array([np.asarray(solution.torque(t), dtype=float).ravel() for t in t_fine])
+
+    mesh = batch.evaluate(X, Qn)
+    fine = batch.evaluate(X_fine, Q_fine)
+
+    dq_end = [mesh["dqa"][0], mesh["dqa"][-1]]
+    idx = list(problem.scenario.active)
+    end_err = max(
+        np.max(np.abs(X[0, :n] - problem.x0[:n])),
+        np.max(np.abs(X[-1, :n] - problem.xf[:n])),
+        np.max(np.abs(dq_end[0] - problem.start.dq[idx])),
+        np.max(np.abs(dq_end[1] - problem.end.dq[idx])),
+    )
+
+    def families(s, Q):
+        h = s["h"]
+        names = problem.h_names
+        jb = [i for i, nm in enumerate(names) if nm.startswith("q")]
+        cl = [i for i, nm in enumerate(names) if nm.startswith("clearance")]
+        pos = lambda a: float(max(0.0, np.max(a))) if np.size(a) else 0.0  # noqa: E731
+        return {
+            "end_state": float(end_err),
+            "joint_bounds": pos(h[:, jb]) if jb else 0.0,
+            "clearance": pos(h[:, cl]) if cl else 0.0,
+            "torque_box": pos(np.abs(Q) / problem.torque_max - 1.0),
+            "contact_A": pos(-s["N_A"]),
+            "contact_B": pos(-s["N_B"]),
+        }
+
+    v_mesh = families(mesh, Qn)
+    v_fine = families(fine, Q_fine)
+    v_fine = {k: max(v, v_mesh[k]) for k, v in v_fine.items()}
+
+    resim_states, x_end, ok, msg = resimulate(problem, solution, t_fine)
+    qa_end = x_end[:n]
+    heel = np.array(problem.model.points(qa_end)[2]).ravel()
+    target = np.array([problem.end_data.x, 0.0])
+    dyn = float(np.hypot(*(heel - target))) if ok else math.inf
+    dq_resim_end = np.array(problem.model.velocity(x_end)).ravel()
+    J_C = np.array(problem.model.full.foot_jacobian(problem.model.expand(qa_end))[0])
+    S = np.zeros((6, n))
+    for k, j in enumerate(problem.model.active):
+        S[j, k] = 1.0
+    heel_vel = float(np.hypot(*(J_C @ S @ dq_resim_end))) if ok else math.inf
+    final_err = (
+        float(max(np.max(np.abs(qa_end - problem.xf[:n])),
+                  np.max(np.abs(dq_resim_end - problem.end.dq[idx]))))
+        if ok else math.inf
+    )
+    resim_dq = np.array([np.array(problem.model.velocity(x)).ravel() for x in resim_states]) \
+        if ok else np.full((len(t_fine), n), np.nan)
+
+    cost = _trapz(fine["stage"], t_fine)
+    hip = fine["hip_x"]
+    travel = float(hip[-1] - hip[0])
+    return Evaluation(
+        energy_J=_trapz(fine["power"], t_fine),
+        cost=cost,
+        cost_penalized=cost + _trapz(fine["penalty"], t_fine),
+        max_violation=max(v_fine.values()),
+        violations=v_fine,
+        max_violation_mesh=max(v_mesh.values()),
+        violations_mesh=v_mesh,
+        dyn_consistency=dyn,
+        resim_final_state_error=final_err,
+        resim_heel_velocity=heel_vel,
+        peak_torque=tuple(float(v) for v in np.max(np.abs(Q_fine), axis=0)),
+        min_N_A=float(np.min(fine["N_A"])),
+        min_N_B=float(np.min(fine["N_B"])),
+        mean_speed_kmh=3.6 * travel / T,
+        single_support_pct=100.0 * travel / problem.scenario.step_length,
+        resim_ok=ok,
+        resim_message=msg,
+        fine={
+            "t": t_fine,
+            "q": fine["q"],
+            "dq": fine["dq"],
+            "p": fine["p"],
+            "tau": fine["tau"],
+            "N_A": fine["N_A"],
+            "N_B": fine["N_B"],
+            "F_X": fine["F_X"],
+        },
+        resim={
+            "t": t_fine,
+            "q": np.array([problem.model.expand(x[:n]) for x in resim_states]),
+            "dq": (S @ resim_dq.T).T,
+        },
+    )

@@ -1,0 +1,76 @@
+"""End conditions (paper eqs. 16-21) and the collision curve (eq. 24)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from gaitbench.problems import BoundaryError, Problem
+from gaitbench.problems.boundary import end_residuals
+from gaitbench.problems.constraints import obstacle_coefficients
+from gaitbench.problems.problem import stance_angles
+
+
+def test_end_states_meet_eqs_16_to_21(paper, full):
+    for data, state in ((paper.start_data, paper.start), (paper.end_data, paper.end)):
+        assert np.max(np.abs(end_residuals(full, data, state))) <= 1e-10
+
+
+def test_toe_off_toe_and_heel_touch_heel_are_on_the_ground_at_the_right_place(paper):
+    L, l = paper.scenario.step_length, 0.2
+    _, _, _, D, _ = paper.model.points(paper.x0[: paper.n])
+    _, _, C, _, _ = paper.model.points(paper.xf[: paper.n])
+    np.testing.assert_allclose(np.array(D).ravel(), [-L, 0.0], atol=1e-12)  # OD . X0 + L = 0
+    np.testing.assert_allclose(np.array(C).ravel(), [L - l, 0.0], atol=1e-12)  # OC . X0 = L - l
+
+
+def test_end_momenta_are_p_equals_M_qdot(paper):
+    """Eq. (12): p = M(q) q' at both ends."""
+    idx = list(paper.scenario.active)
+    for x, st in ((paper.x0, paper.start), (paper.xf, paper.end)):
+        M = np.array(paper.model.mass_matrix(x[: paper.n]))
+        np.testing.assert_allclose(x[paper.n :], M @ st.dq[idx], rtol=1e-12, atol=1e-12)
+
+
+def test_constant_rate_rule_for_q1(table1):
+    q1i, q1f = stance_angles(table1.scenario)
+    assert q1i + q1f == pytest.approx(math.pi)
+    assert q1i - q1f == pytest.approx(1.5 * 0.34)
+
+
+def test_knee_branches_differ_and_flexed_bends_like_a_human_knee(table1):
+    sc = replace(table1.scenario, knee=("flexed", "flexed"), bounds={})
+    flexed = Problem(sc)
+    assert flexed.start.q[4] < 0 < table1.start.q[4]  # counter-flexion at 'heel down' toe-off
+
+
+def test_unreachable_step_is_an_error_naming_the_condition(table1):
+    sc = replace(table1.scenario, step_length=1.5, source="long.toml")
+    with pytest.raises(BoundaryError, match=r"long.toml: toe-off.*unreachable step"):
+        Problem(sc)
+
+
+def test_obstacle_polynomial_of_section_5_1_2():
+    """Null value and slope at D' and C', peak h with null slope at the middle: with c = l/2
+    the quintic reduces to 16 h s^2 (1 - s)^2, s = (x - d)/l."""
+    l, h = 1.04, 0.1
+    a2, a3, a4, a5 = obstacle_coefficients(l, l / 2, h)
+    phi = lambda s: a2 * s**2 + a3 * s**3 + a4 * s**4 + a5 * s**5  # noqa: E731
+    dphi = lambda s: 2 * a2 * s + 3 * a3 * s**2 + 4 * a4 * s**3 + 5 * a5 * s**4  # noqa: E731
+    assert phi(l) == pytest.approx(0, abs=1e-12) and dphi(l) == pytest.approx(0, abs=1e-12)
+    assert phi(l / 2) == pytest.approx(h) and dphi(l / 2) == pytest.approx(0, abs=1e-12)
+    assert a5 == pytest.approx(0, abs=1e-9)
+    for s in np.linspace(0, 1, 11):
+        assert phi(s * l) == pytest.approx(16 * h * s**2 * (1 - s) ** 2, abs=1e-12)
+
+
+def test_obstacle_scenario_constrains_the_sole_above_the_curve():
+    from gaitbench.problems import paper_problem
+
+    p = paper_problem("obstacle")
+    mid = p.obstacle_start + p.obstacle_span / 2
+    assert float(p.phi(mid)) == pytest.approx(0.1)
+    assert float(p.phi(p.obstacle_start - 0.05)) == 0.0

@@ -1,0 +1,99 @@
+"""Scenario files: the six paper cases load, bad files are rejected with a clear message."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from gaitbench.problems import PAPER_SCENARIOS, ScenarioError, load_scenario, paper_scenario
+from gaitbench.problems.scenario import scenario_path
+
+PAPER = {  # section 5: L, T, q1' at both ends, energy (J)
+    "table1": (0.51, 0.34, -1.5, -1.5, 70.6),
+    "table2": (0.62, 0.34, -1.95, -1.95, 121.5),
+    "obstacle": (0.62, 0.34, -1.95, -1.95, 140.0),
+    "table3_heel_up": (0.41, 0.34, -1.2, -1.13, 249.0),
+    "table4_swing_ankle": (0.5, 0.33, -1.58, -1.62, 75.0),
+    "table5_flexed_knee": (0.5, 0.32, -1.6, -1.6, 74.0),
+}
+
+
+@pytest.mark.parametrize("name", PAPER_SCENARIOS)
+def test_paper_scenarios_carry_the_papers_data(name):
+    sc = paper_scenario(name)
+    L, T, r0, r1, E = PAPER[name]
+    assert (sc.step_length, sc.duration, sc.dq1) == (L, T, (r0, r1))
+    assert sc.paper.energy_J == E
+
+
+def test_locked_joints_of_the_paper_cases():
+    assert paper_scenario("table1").locked == {1: 0.0, 5: math.radians(-12.0)}
+    assert 5 in paper_scenario("table4_swing_ankle").active
+    t5 = paper_scenario("table5_flexed_knee")
+    assert 1 in t5.active and t5.q2 == (math.radians(10.0), math.radians(1.0))
+    assert paper_scenario("obstacle").obstacle_height == 0.1
+
+
+def write(tmp_path, text, name="user.toml"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+BASE = """
+schema = 1
+name = "user"
+[step]
+length_m = 0.5
+duration_s = 0.34
+dq1_initial = -1.5
+dq1_final = -1.5
+"""
+
+
+def test_a_minimal_user_scenario_gets_the_documented_defaults(tmp_path):
+    sc = load_scenario(write(tmp_path, BASE))
+    assert sc.active == (0, 2, 3, 4) and sc.torque_max == (150.0,) * 6
+
+
+@pytest.mark.parametrize(
+    ("text", "pattern"),
+    [
+        (BASE.replace("duration_s = 0.34", "duration_s = -0.34"), r"step\.duration_s.*> 0"),
+        (BASE.replace("length_m = 0.5", "length_m = nan"), r"step\.length_m.*finite"),
+        (BASE.replace("dq1_final = -1.5", ""), r"missing required field 'step\.dq1_final'"),
+        (BASE.replace("[step]", "[stepp]"), r"missing table \[step\]"),
+        (BASE.replace("length_m = 0.5", 'length_m = "long"'), r"step\.length_m.*number"),
+        (BASE + "\n[joints]\nactive = [1, 3, 4]\n", r"joints\.active"),
+        (BASE + "\n[joints]\ntoe_off_knee = 'up'\n", r"joints\.toe_off_knee.*one of"),
+        (BASE + "\n[cost]\nxi = [1, 1]\n", r"cost\.xi.*list of 6"),
+        (BASE + "\n[limits]\ntorque_max_Nm = [1, 1, 1, 1, 1, -1]\n", r"torque_max_Nm\[5"),
+        (BASE + "\ncolour = 'red'\n", r"unknown field.*colour"),
+        (BASE + "\n[joints]\nq2_initial_deg = 5.0\n", r"joint 2 is locked"),
+        ("schema = 1\nname = [", r"not valid TOML"),
+    ],
+)
+def test_bad_files_are_rejected_naming_file_and_field(tmp_path, text, pattern):
+    path = write(tmp_path, text)
+    with pytest.raises(ScenarioError, match=pattern) as info:
+        load_scenario(path)
+    assert str(path) in str(info.value)
+
+
+def test_missing_file_is_a_scenario_error(tmp_path):
+    with pytest.raises(ScenarioError, match="cannot read"):
+        load_scenario(tmp_path / "nope.toml")
+
+
+def test_unreachable_user_step_names_the_file(tmp_path):
+    from gaitbench.problems import BoundaryError, Problem
+
+    path = write(tmp_path, BASE.replace("length_m = 0.5", "length_m = 1.2"))
+    with pytest.raises(BoundaryError, match=str(path) + ".*unreachable"):
+        Problem(load_scenario(path))
+
+
+def test_bundled_files_are_the_paper_scenarios():
+    for name in PAPER_SCENARIOS:
+        assert scenario_path(name).is_file()
