@@ -44,7 +44,8 @@ class FullModel:
     Functions (all SX, inputs named as listed):
         points(q) -> O (2x6: O1..O6), G (2x6: G1..G6), C, D, M (swing heel, toe, sole middle)
         foot_jacobian(q) -> J_C, J_D, J_M (2x6 each: d(point)/dq)
-        mass_matrix(q) -> M (6x6), potential(q) -> V, kinetic(q, dq) -> T
+        mass_matrix(q) -> M (6x6), potential(q) -> V, kinetic(q, dq) -> T,
+        lagrangian(q, dq) -> L = T - V (eq. 2)
         bias(q, dq) -> h = dM/dt dq - dT/dq + dV/dq, so that Q = M ddq + h (eq. 4)
         contact(q, dq, ddq, Q1) -> N_A, N_B, F_X (eqs. 27-28, by Newton-Euler)
     """
@@ -92,6 +93,7 @@ class FullModel:
         self.mass_matrix = ca.Function("mass_matrix", [q], [M], ["q"], ["M"])
         self.potential = ca.Function("potential", [q], [V], ["q"], ["V"])
         self.kinetic = ca.Function("kinetic", [q, dq], [T], ["q", "dq"], ["T"])
+        self.lagrangian = ca.Function("lagrangian", [q, dq], [T - V], ["q", "dq"], ["L"])
 
         Mdq = ca.mtimes(M, dq)
         bias = ca.jtimes(Mdq, q, dq) - ca.gradient(T, q) + ca.gradient(V, q)

@@ -139,3 +139,18 @@ def test_reduced_model_is_the_full_model_restricted_to_the_active_joints(full, m
     M = np.array(full.mass_matrix(q))
     sub = M[np.ix_([0, 2, 3, 4], [0, 2, 3, 4])]
     np.testing.assert_allclose(np.array(model4.mass_matrix(qa)), sub)
+
+
+def test_momenta_are_the_lagrangian_gradient_and_H_is_T_plus_V(full, model4):
+    """Eq. (5): p = dL/dq' = M q'; eq. (6): H = p'q' - L = T + V."""
+    q = np.array([1.8, 0.0, -0.2, -3.6, 0.1, -0.2])
+    dq = np.array([0.3, 0.0, -0.5, 1.0, 0.2, 0.0])
+    qs, dqs = ca.SX.sym("q", 6), ca.SX.sym("dq", 6)
+    grad = ca.Function("g", [qs, dqs], [ca.gradient(full.lagrangian(qs, dqs), dqs)])
+    p = np.array(grad(q, dq)).ravel()
+    np.testing.assert_allclose(p, np.array(full.mass_matrix(q)) @ dq, atol=1e-12)
+    idx = [0, 2, 3, 4]
+    x = np.concatenate([q[idx], p[idx]])
+    H = float(model4.hamiltonian(x))
+    T, V = float(full.kinetic(q, dq)), float(full.potential(q))
+    assert H == pytest.approx(T + V, rel=1e-12)
