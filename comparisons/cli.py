@@ -1,0 +1,262 @@
+"""``gaitbench``: run comparison suites and turn their logs into tables and figures.
+
+Every sub-command documents itself (``gaitbench CMD --help``). Exit codes a script can rely
+on: 0 success, 1 some runs failed (``run``) or nothing to report, 2 bad input (unknown
+suite, scenario or method, malformed file; one line on stderr, no traceback), 130 Ctrl-C.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from .errors import UsageError
+
+EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
+
+_EPILOG = """\
+examples:
+  gaitbench scenarios                      list the paper scenarios and the paper's values
+  gaitbench scenarios show table1          every resolved parameter of one scenario
+  gaitbench run                            the paper suite into runs/paper/
+  gaitbench run smoke --jobs 2             a tiny fast suite on two local processes
+  gaitbench report runs/paper              Markdown tables (also --format latex|csv)
+  gaitbench plot runs/paper                figures (PNG and PDF) next to the results
+  gaitbench inspect runs/paper/logs/*.mcap summary of MCAP logs
+"""
+
+
+def _formatter(prog):
+    return argparse.RawDescriptionHelpFormatter(prog, max_help_position=32)
+
+
+def _add_scenarios(sub) -> None:
+    p = sub.add_parser(
+        "scenarios", help="list the bundled paper scenarios, or show one resolved",
+        formatter_class=_formatter,
+        description="List the bundled paper scenarios with the paper's published data, or "
+        "print every resolved parameter of one (defaults filled in, end postures solved).",
+        epilog="examples:\n  gaitbench scenarios\n  gaitbench scenarios show table3_heel_up\n"
+        "  gaitbench scenarios show my_step.toml\n",
+    )
+    p.add_argument("action", nargs="?", choices=["list", "show"], default="list",
+                   help="list (default) or show one scenario")
+    p.add_argument("scenario", nargs="?", help="paper scenario name or TOML file (for show)")
+    p.set_defaults(func=_cmd_scenarios)
+
+
+def _cmd_scenarios(args) -> int:
+    from .scenarios import list_scenarios, show_scenario
+
+    if args.action == "list":
+        if args.scenario:
+            return show_scenario(args.scenario, sys.stdout)
+        return list_scenarios(sys.stdout)
+    if not args.scenario:
+        raise UsageError("scenarios show needs a scenario name or file")
+    return show_scenario(args.scenario, sys.stdout)
+
+
+def _add_run(sub) -> None:
+    from .specs import SPECS
+    from .suites import SUITES
+
+    labels = "\n".join(f"  {k:<24} {v.description}" for k, v in SPECS.items())
+    suites = "\n".join(f"  {k:<24} {v.description}" for k, v in SUITES.items())
+    p = sub.add_parser(
+        "run", help="run a suite (default: paper) or scenario files x methods",
+        formatter_class=_formatter,
+        description="Solve every scenario x method of a suite, write one MCAP log per run and "
+        "one row per run to DIR/results.csv (and results.parquet). Finished runs are skipped, "
+        "so an interrupted suite resumes where it stopped; a failing run is a row.",
+        epilog=f"suites:\n{suites}\n\nmethod labels (LABEL or LABEL:key=value,...):\n{labels}"
+        "\n\nexamples:\n  gaitbench run\n  gaitbench run smoke --out /tmp/smoke\n"
+        "  gaitbench run table1 my_step.toml --methods collocation-hard-hs:N=50,pmp\n"
+        "  gaitbench run paper --jobs 2\n"
+        "  gaitbench run paper --executor dask --scheduler tcp://10.0.0.5:8786\n",
+    )
+    p.add_argument("targets", nargs="*", metavar="SUITE|SCENARIO",
+                   help="one suite name, or paper scenario names / TOML files (default: paper)")
+    p.add_argument("--methods", help="comma-separated method labels (default: the suite's)")
+    p.add_argument("--out", help="output directory (default: runs/<suite>/)")
+    p.add_argument("--jobs", type=int, default=1, help="local worker processes (default 1)")
+    p.add_argument("--executor", choices=["local", "dask"], default="local",
+                   help="local processes (default) or a Dask cluster")
+    p.add_argument("--scheduler", help="Dask scheduler address (default: a local cluster)")
+    p.add_argument("--retry-failed", action="store_true",
+                   help="run again the runs whose earlier row failed")
+    p.add_argument("--quiet", action="store_true", help="no status line per run")
+    p.set_defaults(func=_cmd_run)
+
+
+def _cmd_run(args) -> int:
+    from .runner import run_suite
+
+    return run_suite(args)
+
+
+def _add_report(sub) -> None:
+    p = sub.add_parser(
+        "report", help="tables from a results directory",
+        formatter_class=_formatter,
+        description="Reproduction tables (the paper's data beside ours per method), the method "
+        "comparison (success rate, energy, violation, dynamic consistency, runtimes, "
+        "iterations as shifted geometric means normalised to the best method) and an "
+        "environment header, from DIR/results.csv.",
+        epilog="examples:\n  gaitbench report runs/paper\n"
+        "  gaitbench report runs/paper --format latex > tables.tex\n"
+        "  gaitbench report runs/paper --format csv --output tables/\n",
+    )
+    p.add_argument("dir", help="results directory (holds results.csv)")
+    p.add_argument("--format", choices=["md", "latex", "csv"], default="md")
+    p.add_argument("--output", help="write to this file (md, latex) or directory (csv)")
+    p.set_defaults(func=_cmd_report)
+
+
+def _cmd_report(args) -> int:
+    from .report import report_command
+
+    return report_command(args.dir, args.format, args.output, sys.stdout)
+
+
+def _add_plot(sub) -> None:
+    p = sub.add_parser(
+        "plot", help="figures (PNG and PDF) from a results directory and its logs",
+        formatter_class=_formatter,
+        description="Per scenario, with the methods overlaid: stick diagram of the step, "
+        "torques against time, stance-foot normal forces N_A and N_B (read from the MCAP "
+        "logs); for the suite: cost against runtime.",
+        epilog="examples:\n  gaitbench plot runs/paper\n  gaitbench plot runs/smoke --out figs/\n",
+    )
+    p.add_argument("dir", help="results directory (holds results.csv)")
+    p.add_argument("--out", help="figure directory (default: DIR/figures)")
+    p.set_defaults(func=_cmd_plot)
+
+
+def _cmd_plot(args) -> int:
+    from .figures import plot_command
+
+    return plot_command(args.dir, args.out, sys.stdout)
+
+
+def _add_bench(sub) -> None:
+    p = sub.add_parser(
+        "bench", help="solve time against mesh size N, cold and warm",
+        formatter_class=_formatter,
+        description="Solve one scenario for each mesh size x scheme, from the neutral guess "
+        "(cold) and from the solution on the next coarser mesh (warm): a table and a "
+        "log-log plot of solve time against N with the fitted exponent.",
+        epilog="examples:\n  gaitbench bench\n"
+        "  gaitbench bench --sizes 25,50,100,200,400,1000 \\\n"
+        "                  --schemes trapezoidal,hermite-simpson,lgr\n",
+    )
+    p.add_argument("--scenario", default="table1", help="scenario name or file (table1)")
+    p.add_argument("--sizes", default="25,50,100", help="comma-separated N (default 25,50,100)")
+    p.add_argument("--schemes", default="trapezoidal,hermite-simpson",
+                   help="collocation schemes (default trapezoidal,hermite-simpson)")
+    p.add_argument("--formulation", default="hard", help="collocation formulation (hard)")
+    p.add_argument("--out", default="runs/bench", help="output directory (runs/bench)")
+    p.set_defaults(func=_cmd_bench)
+
+
+def _cmd_bench(args) -> int:
+    from .bench import bench_command
+
+    return bench_command(args, sys.stdout)
+
+
+def _add_sweep(sub) -> None:
+    p = sub.add_parser(
+        "sweep", help="grid over step length and swing time: energy and success maps",
+        formatter_class=_formatter,
+        description="Solve a grid of step lengths x swing times derived from one scenario, "
+        "each run warm-started from a solved neighbour: energy heat map and success map "
+        "(the paper's open question of how the optimum depends on the end conditions).",
+        epilog="examples:\n  gaitbench sweep\n"
+        "  gaitbench sweep --lengths 0.4:0.7:7 --durations 0.3:0.45:4 \\\n"
+        "                  --method collocation-hard-hs:N=50\n",
+    )
+    p.add_argument("--scenario", default="table1", help="base scenario name or file (table1)")
+    p.add_argument("--lengths", default="0.45:0.57:3", help="step lengths START:STOP:COUNT (m)")
+    p.add_argument("--durations", default="0.30:0.38:3", help="swing times START:STOP:COUNT (s)")
+    p.add_argument("--obstacle", type=float, help="obstacle height (m), default: the scenario's")
+    p.add_argument("--method", default="collocation-hard-hs:N=40", help="method label")
+    p.add_argument("--out", default="runs/sweep", help="output directory (runs/sweep)")
+    p.set_defaults(func=_cmd_sweep)
+
+
+def _cmd_sweep(args) -> int:
+    from .sweep import sweep_command
+
+    return sweep_command(args, sys.stdout)
+
+
+def _add_inspect(sub) -> None:
+    p = sub.add_parser(
+        "inspect", help="summarise MCAP run logs (delegates to gaitbench.logs.inspect)",
+        formatter_class=_formatter,
+        description="Summarise MCAP run logs: metadata, topics, message counts; export topics "
+        "to CSV or plot them.",
+        epilog="examples:\n  gaitbench inspect runs/paper/logs/table1__pmp.mcap\n",
+    )
+    try:
+        from gaitbench.logs import inspect as log_inspect
+
+        log_inspect.add_arguments(p)
+    except ImportError:
+        p.add_argument("files", nargs="+", help="MCAP files")
+    p.set_defaults(func=_cmd_inspect)
+
+
+def _cmd_inspect(args) -> int:
+    try:
+        from gaitbench.logs.inspect import run_inspect
+    except ImportError as exc:
+        raise UsageError(f"inspect: gaitbench.logs.inspect is not available ({exc})") from None
+    kwargs = {k: getattr(args, k) for k in ("export_csv", "plot") if hasattr(args, k)}
+    return run_inspect(args.files, out=sys.stdout, **kwargs)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``gaitbench`` argument parser with every sub-command."""
+    parser = argparse.ArgumentParser(
+        prog="gaitbench", formatter_class=_formatter,
+        description="Optimal swing step of the 7-link biped BIP (Rostami & Bessonnet): run "
+        "comparison suites of PMP shooting, direct collocation and SCP, and make tables and "
+        "figures from their logs.",
+        epilog=_EPILOG,
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for add in (_add_scenarios, _add_run, _add_report, _add_plot, _add_bench, _add_sweep,
+                _add_inspect):
+        add(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``gaitbench`` console script.
+
+    Returns:
+        The exit code (see the module docstring).
+    """
+    from gaitbench.problems.errors import GaitbenchError
+
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return EXIT_USAGE
+    try:
+        return int(args.func(args))
+    except KeyboardInterrupt:
+        print("gaitbench: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except (GaitbenchError, FileNotFoundError) as exc:
+        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        print(f"gaitbench: error: {msg}", file=sys.stderr)
+        return EXIT_USAGE
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,135 @@
+"""One unit of work: a scenario and the method labels run together in one worker.
+
+A label that takes another label's result as its guess (PMP from collocation-paper) runs in
+the same job, after it. Jobs are plain picklable data so local processes and Dask workers
+can run them; ``run_job`` returns the results rows and writes the MCAP logs itself.
+"""
+
+from __future__ import annotations
+
+import time
+import traceback
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from .environment import environment
+from .results import make_row, run_id
+from .specs import MethodLabel
+
+
+@dataclass(frozen=True)
+class Job:
+    """Runs of one scenario executed in order by one worker."""
+
+    scenario_ref: str
+    """Paper scenario name or absolute path of a scenario file."""
+    scenario: str
+    """Scenario name (for rows of runs that fail before the problem is built)."""
+    labels: tuple[MethodLabel, ...]
+    """Labels to run, dependencies first."""
+    record: tuple[str, ...]
+    """Labels whose runs become rows (the others only provide a guess)."""
+    out: str
+    """Results directory; logs go to out/logs/<run_id>.mcap."""
+
+
+def plan_jobs(
+    scenarios: list[tuple[str, str]], labels: list[MethodLabel], out: str,
+    done: set[str], lookup: dict[str, MethodLabel],
+) -> list[Job]:
+    """Jobs for scenarios x labels, leaving out finished runs (run ids in ``done``).
+
+    Args:
+        scenarios: (reference, name) pairs.
+        labels: labels to record.
+        out: results directory.
+        done: run ids already in the results table.
+        lookup: every label by name, to resolve ``guess_from`` outside the selection.
+    """
+    groups: dict[str, list[MethodLabel]] = {}
+    for lab in labels:
+        chain = [lab]
+        while chain[-1].guess_from:
+            chain.append(lookup[chain[-1].guess_from])
+        groups.setdefault(chain[-1].label, [])
+        for item in reversed(chain):
+            if item not in groups[chain[-1].label]:
+                groups[chain[-1].label].append(item)
+    wanted = {lab.label for lab in labels}
+    jobs = []
+    for ref, name in scenarios:
+        for group in groups.values():
+            record = tuple(g.label for g in group
+                           if g.label in wanted and run_id(name, g.label) not in done)
+            if not record:
+                continue
+            last = max(i for i, g in enumerate(group) if g.label in record)
+            jobs.append(Job(ref, name, tuple(group[: last + 1]), record, out))
+    return jobs
+
+
+def _problem(ref: str):
+    from gaitbench.problems import PAPER_SCENARIOS, Problem, load_scenario, paper_problem
+
+    return paper_problem(ref) if ref in PAPER_SCENARIOS else Problem(load_scenario(ref))
+
+
+def _write_log(path: Path, problem, result) -> tuple[str, str]:
+    """Write the MCAP log; return (path relative to the results directory, note)."""
+    try:
+        from gaitbench.logs import write_log
+    except ImportError as exc:
+        return "", f"no log: gaitbench.logs unavailable ({exc})"
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        written = Path(write_log(path, problem, result))
+        return str(written.resolve().relative_to(path.parent.parent.resolve())), ""
+    except Exception as exc:  # a log failure must not lose the run's row
+        return "", f"log failed: {type(exc).__name__}: {exc}"
+
+
+def run_job(job: Job) -> list[dict[str, Any]]:
+    """Run a job's labels in order; return one results row per recorded label.
+
+    Never raises for a failing run: a scenario whose problem cannot be built, a method that
+    crashes or a log that cannot be written all become rows with the reason.
+    """
+    from gaitbench.methods import solve
+
+    from .specs import build_options
+
+    env = environment()
+    try:
+        problem = _problem(job.scenario_ref)
+    except Exception as exc:
+        msg = f"{type(exc).__name__}: {exc}"
+        return [make_row(job.scenario, lab, status="error", message=msg, env=env)
+                for lab in job.labels if lab.label in job.record]
+    paper = problem.scenario.paper
+    results: dict[str, Any] = {}
+    rows = []
+    for lab in job.labels:
+        guess = results.get(lab.guess_from) if lab.guess_from else None
+        if guess is not None and guess.solution is None:
+            guess = None
+        t0 = time.perf_counter()
+        try:
+            result = solve(problem, lab.method, build_options(lab), guess)
+        except Exception as exc:
+            result = None
+            msg = f"{type(exc).__name__}: {exc} | {traceback.format_exc(limit=2)!r}"
+        results[lab.label] = result
+        if lab.label not in job.record:
+            continue
+        if result is None:
+            row = make_row(problem.name, lab, paper=paper, status="error", message=msg, env=env)
+            row["total_s"] = time.perf_counter() - t0
+        else:
+            log_path = Path(job.out) / "logs" / f"{run_id(problem.name, lab.label)}.mcap"
+            log, note = _write_log(log_path, problem, result)
+            row = make_row(problem.name, lab, result, paper=paper, log=log, env=env)
+            if note:
+                row["message"] = f"{row['message']} [{note}]" if row["message"] else note
+        rows.append(row)
+    return rows

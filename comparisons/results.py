@@ -1,0 +1,209 @@
+"""The results table: one row per run, long format, fixed column types.
+
+``DIR/results.csv`` (and ``results.parquet`` when pyarrow is installed) is rewritten whole
+after every finished run through a temporary file and ``os.replace``, so an interrupted
+suite leaves the table of every finished run intact. Every number in a row comes from the
+run's ``SolveResult``; the ``log`` column names the MCAP log that holds it.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+COLUMNS: dict[str, str] = {
+    "run_id": "string",
+    "scenario": "string",
+    "method": "string",
+    "solver": "string",
+    "formulation": "string",
+    "scheme": "string",
+    "N": "Int64",
+    "status": "string",
+    "success": "boolean",
+    "energy_J": "float64",
+    "paper_energy_J": "float64",
+    "mean_speed_kmh": "float64",
+    "paper_mean_speed_kmh": "float64",
+    "single_support_pct": "float64",
+    "paper_single_support_pct": "float64",
+    "cost": "float64",
+    "cost_penalized": "float64",
+    "max_violation": "float64",
+    "dyn_consistency": "float64",
+    "min_N_A": "float64",
+    "min_N_B": "float64",
+    "peak_torque": "float64",
+    "setup_s": "float64",
+    "solve_s": "float64",
+    "total_s": "float64",
+    "iterations": "Int64",
+    "log": "string",
+    "message": "string",
+    "cpu": "string",
+    "versions": "string",
+    "commit": "string",
+}
+"""Column -> pandas dtype. method is the suite label, solver the registry name;
+peak_torque is the largest over the active joints (N m); message is the first line of a
+failure's reason."""
+
+CSV_NAME, PARQUET_NAME = "results.csv", "results.parquet"
+
+
+def run_id(scenario: str, label: str) -> str:
+    """Key of a run in a results directory (also the stem of its log file)."""
+    safe = "".join(c if c.isalnum() or c in "-_." else "_" for c in label)
+    return f"{scenario}__{safe}"
+
+
+def _num(value: Any) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        return math.nan
+    return v
+
+
+def make_row(
+    scenario: str, label, result=None, *, paper=None, log: str = "", status: str = "",
+    message: str = "", env: dict[str, str] | None = None,
+) -> dict[str, Any]:
+    """One results row.
+
+    Args:
+        scenario: scenario name.
+        label: the ``MethodLabel`` run.
+        result: its ``SolveResult`` (None when the run failed before the method ran).
+        paper: the scenario's ``PaperReference`` (published values).
+        log: path of the run's MCAP log.
+        status, message: used when ``result`` is None (e.g. 'error' and the reason).
+        env: ``environment()``.
+    """
+    row: dict[str, Any] = {c: None for c in COLUMNS}
+    row.update(
+        run_id=run_id(scenario, label.label), scenario=scenario, method=label.label,
+        solver=label.method, formulation=label.formulation, scheme=label.scheme,
+        N=label.options.get("N"), log=log, **(env or {}),
+    )
+    if paper is not None:
+        row.update(paper_energy_J=paper.energy_J, paper_mean_speed_kmh=paper.mean_speed_kmh,
+                   paper_single_support_pct=paper.single_support_pct)
+    if result is None:
+        row.update(status=status or "error", success=False, message=_first(message))
+        return row
+    opts = result.options or {}
+    row.update(
+        status=result.status, success=bool(result.success), message=_first(result.message),
+        formulation=str(opts.get("formulation", row["formulation"]) or ""),
+        scheme=str(opts.get("scheme", row["scheme"]) or ""),
+        N=opts.get("N", row["N"]),
+    )
+    st = result.stats or {}
+    for key in ("setup_s", "solve_s", "total_s"):
+        row[key] = _num(st.get(key))
+    it = st.get("iterations")
+    row["iterations"] = int(it) if isinstance(it, int | np.integer | float) and math.isfinite(it) \
+        else None
+    ev = result.evaluation
+    if ev is not None:
+        for key in ("energy_J", "cost", "cost_penalized", "max_violation", "dyn_consistency",
+                    "min_N_A", "min_N_B", "mean_speed_kmh", "single_support_pct"):
+            row[key] = _num(getattr(ev, key, math.nan))
+        peaks = [abs(_num(v)) for v in (ev.peak_torque or ())]
+        row["peak_torque"] = max(peaks) if peaks else math.nan
+    elif "objective" in st:
+        row["cost"] = _num(st["objective"])
+    return row
+
+
+def _first(text: str | None) -> str:
+    return (text or "").strip().splitlines()[0][:300] if (text or "").strip() else ""
+
+
+def frame(rows: list[dict[str, Any]]) -> pd.DataFrame:
+    """Rows as a DataFrame with exactly ``COLUMNS`` in order and their dtypes."""
+    df = pd.DataFrame(rows, columns=list(COLUMNS))
+    return typed(df)
+
+
+def typed(df: pd.DataFrame) -> pd.DataFrame:
+    """``df`` with the missing columns added and every column cast to its fixed dtype."""
+    df = df.copy()
+    for col, dtype in COLUMNS.items():
+        if col not in df:
+            df[col] = None
+        if dtype == "float64":
+            df[col] = pd.to_numeric(df[col], errors="coerce").astype("float64")
+        elif dtype == "Int64":
+            df[col] = pd.to_numeric(df[col], errors="coerce").round().astype("Int64")
+        elif dtype == "boolean":
+            df[col] = df[col].map(_bool).astype("boolean")
+        else:
+            df[col] = df[col].astype("string")
+    extra = [c for c in df.columns if c not in COLUMNS]
+    return df[list(COLUMNS) + extra]
+
+
+def _bool(v):
+    if isinstance(v, str):
+        return {"true": True, "false": False}.get(v.strip().lower())
+    if v is None or (isinstance(v, float) and math.isnan(v)) or v is pd.NA:
+        return None
+    return bool(v)
+
+
+def read_results(directory: str | Path) -> pd.DataFrame:
+    """The results table of a directory (empty with the fixed columns if there is none).
+
+    Raises:
+        FileNotFoundError: ``directory`` does not exist.
+    """
+    directory = Path(directory)
+    if not directory.is_dir():
+        raise FileNotFoundError(f"{directory}: no such results directory")
+    path = directory / CSV_NAME
+    if not path.exists():
+        return frame([])
+    return typed(pd.read_csv(path, dtype=str, keep_default_na=False, na_values=[""]))
+
+
+def _atomic(path: Path, write) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def write_results(directory: str | Path, df: pd.DataFrame) -> Path:
+    """Write ``df`` as DIR/results.csv (and .parquet if pyarrow is present), atomically."""
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    df = typed(df)
+    path = directory / CSV_NAME
+    _atomic(path, lambda tmp: df.to_csv(tmp, index=False))
+    try:
+        import pyarrow  # noqa: F401
+    except ImportError:
+        return path
+    _atomic(directory / PARQUET_NAME, lambda tmp: df.to_parquet(tmp, index=False))
+    return path
+
+
+def upsert(df: pd.DataFrame, rows: list[dict[str, Any]]) -> pd.DataFrame:
+    """``df`` with ``rows`` added; a row replaces an earlier one of the same run_id."""
+    new = frame(rows)
+    keep = df[~df["run_id"].isin(new["run_id"])]
+    if keep.empty:
+        return new
+    return typed(pd.concat([keep, new], ignore_index=True))

@@ -1,0 +1,156 @@
+"""Method labels: what a suite calls a method, mapped to (registry name, options).
+
+A label such as ``collocation-hard-hs`` names one registered method with fixed options.
+On the command line a label may override options: ``collocation-hard-hs:N=20,max_iter=50``.
+Options classes are looked up in the registry (``methods.get(name).options``) when a run
+is built, so this module imports no method package.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import typing
+from dataclasses import dataclass, field
+from typing import Any
+
+from gaitbench.methods.registry import MethodError
+
+
+@dataclass(frozen=True)
+class MethodLabel:
+    """One method with fixed options, as suites and reports name it."""
+
+    label: str
+    """Name in suites, results and reports."""
+    method: str
+    """Registry name ('collocation', 'pmp', 'scp')."""
+    options: dict[str, Any] = field(default_factory=dict)
+    """Options passed to the method's options dataclass (the rest keep their defaults)."""
+    guess_from: str | None = None
+    """Label whose result of the same scenario is this method's guess (run first)."""
+    description: str = ""
+    """One line for ``gaitbench run --help``."""
+
+    @property
+    def formulation(self) -> str:
+        """Formulation for the results table ('' when the method has none)."""
+        return str(self.options.get("formulation", ""))
+
+    @property
+    def scheme(self) -> str:
+        """Discretisation scheme for the results table ('' when the method has none)."""
+        return str(self.options.get("scheme", ""))
+
+
+SPECS: dict[str, MethodLabel] = {
+    s.label: s
+    for s in (
+        MethodLabel("pmp", "pmp", {}, "collocation-paper",
+                    "PMP shooting (paper section 4), hybrid guess from collocation-paper"),
+        MethodLabel("collocation-paper", "collocation",
+                    {"formulation": "paper", "scheme": "hermite-simpson"},
+                    description="collocation of the paper's penalised problem (eq. 32), HS"),
+        MethodLabel("collocation-hard-trap", "collocation",
+                    {"formulation": "hard", "scheme": "trapezoidal"},
+                    description="collocation, hard constraints, trapezoidal"),
+        MethodLabel("collocation-hard-hs", "collocation",
+                    {"formulation": "hard", "scheme": "hermite-simpson"},
+                    description="collocation, hard constraints, Hermite-Simpson"),
+        MethodLabel("collocation-hard-lgr", "collocation",
+                    {"formulation": "hard", "scheme": "lgr"},
+                    description="collocation, hard constraints, Legendre-Gauss-Radau"),
+        MethodLabel("scp", "scp", {}, description="sequential convex programming"),
+    )
+}
+"""Every known label."""
+
+
+def _value(text: str) -> Any:
+    low = text.lower()
+    if low in ("true", "false"):
+        return low == "true"
+    for conv in (int, float):
+        try:
+            return conv(text)
+        except ValueError:
+            pass
+    return text
+
+
+def parse_label(text: str) -> MethodLabel:
+    """A label, optionally with option overrides ``LABEL:key=value,key=value``.
+
+    The overridden label keeps the full text as its name, so its results stay apart.
+
+    Raises:
+        MethodError: unknown label (the message lists the valid ones) or bad override.
+    """
+    base, _, rest = text.strip().partition(":")
+    if base not in SPECS:
+        raise MethodError(f"unknown method label {base!r}; valid labels: {sorted(SPECS)}")
+    spec = SPECS[base]
+    if not rest:
+        return spec
+    extra = {}
+    for item in rest.replace(";", ",").split(","):
+        key, eq, val = item.partition("=")
+        if not eq or not key.strip():
+            raise MethodError(f"method label {text!r}: option override {item!r} is not key=value")
+        extra[key.strip()] = _value(val.strip())
+    return dataclasses.replace(spec, label=text.strip(), options={**spec.options, **extra})
+
+
+def split_labels(text: str) -> list[MethodLabel]:
+    """Parse a ``--methods`` value: labels separated by spaces, or by commas between labels.
+
+    Commas inside overrides (``a:N=20,x=1``) belong to the override unless the next item is
+    a known label.
+    """
+    items: list[str] = []
+    for word in text.replace(" ", ",").split(","):
+        if not word:
+            continue
+        if items and word.split(":")[0] not in SPECS and "=" in word:
+            items[-1] += "," + word
+        else:
+            items.append(word)
+    return [parse_label(i) for i in items]
+
+
+def build_options(spec: MethodLabel):
+    """The options dataclass of ``spec``'s method, with string choices coerced to Enums.
+
+    Raises:
+        MethodError: the method is not registered, or an option is unknown or invalid.
+    """
+    from gaitbench.methods.registry import get
+
+    cls = get(spec.method).options
+    names = {f.name for f in dataclasses.fields(cls)}
+    unknown = set(spec.options) - names
+    if unknown:
+        raise MethodError(
+            f"method label {spec.label!r}: unknown option(s) {sorted(unknown)} for "
+            f"{cls.__name__}; valid: {sorted(names)}"
+        )
+    try:
+        hints = typing.get_type_hints(cls)
+    except Exception:
+        hints = {}
+    kwargs = {}
+    for key, val in spec.options.items():
+        typ = hints.get(key)
+        if isinstance(typ, type) and issubclass(typ, enum.Enum) and not isinstance(val, typ):
+            try:
+                val = typ(val)
+            except ValueError:
+                raise MethodError(
+                    f"method label {spec.label!r}: {key}={val!r}; valid: "
+                    f"{[m.value for m in typ]}"
+                ) from None
+        kwargs[key] = val
+    try:
+        return cls(**kwargs)
+    except (TypeError, ValueError) as exc:
+        raise MethodError(f"method label {spec.label!r}: {exc}") from None
