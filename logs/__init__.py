@@ -1,0 +1,13 @@
+"""Every solve as one MCAP file: written by ``write_log``, read back by ``read``, summarised
+by ``gaitbench inspect`` (``gaitbench.logs.inspect``). The file layout is in ``layout``."""
+
+from .encoding import SCHEMA_VERSION
+from .errors import LogError
+from .layout import FOXGLOVE_TOPICS, RECORDS, TOPICS
+from .reader import RunLog, read
+from .writer import log_name, write_log
+
+__all__ = [
+    "FOXGLOVE_TOPICS", "RECORDS", "SCHEMA_VERSION", "TOPICS", "LogError", "RunLog", "log_name",
+    "read", "write_log",
+]

@@ -1,0 +1,56 @@
+"""The file layout every reader relies on: topics, their schemas, metadata record names.
+
+Topics (log_time = motion time from the start of the swing, in ns, except
+``/solver/iteration`` whose log_time is the iteration number in ns):
+
+====================  ==========================  =========================================
+topic                 schema                      fields
+====================  ==========================  =========================================
+/biped/state          gaitbench.BipedState        t (s), q (6, rad), dq (6, rad/s), p (6)
+/biped/torque         gaitbench.BipedTorque       t, tau (6, N m; locked joint: holding
+                                                  torque of its lock)
+/biped/contact        gaitbench.BipedContact      t, N_A, N_B, F_X (N)
+/biped/costate        gaitbench.Costate           t, w (2n)
+/solver/iteration     gaitbench.SolverIteration   iter, objective, inf_pr, inf_du, ...
+/evaluator/resim      gaitbench.Resim             t, q (6), dq (6)
+/biped/scene          foxglove.SceneUpdate        the step drawn in 3D
+/tf                   foxglove.FrameTransforms    world -> link1..link6
+====================  ==========================  =========================================
+
+Metadata records (MCAP metadata is string -> string; every value here is the JSON text of
+the value, non-finite numbers as null): ``run``, ``scenario`` (every resolved parameter),
+``options``, ``stats``, ``evaluation``. Attachment: the scenario file as it was read.
+"""
+
+TOPICS: dict[str, str] = {
+    "/biped/state": "gaitbench.BipedState",
+    "/biped/torque": "gaitbench.BipedTorque",
+    "/biped/contact": "gaitbench.BipedContact",
+    "/biped/costate": "gaitbench.Costate",
+    "/solver/iteration": "gaitbench.SolverIteration",
+    "/evaluator/resim": "gaitbench.Resim",
+    "/biped/scene": "foxglove.SceneUpdate",
+    "/tf": "foxglove.FrameTransforms",
+}
+"""Topic -> schema name (file ``schemas/<name>.json``)."""
+
+FOXGLOVE_TOPICS = ("/biped/scene", "/tf")
+"""Topics with nested Foxglove messages (not flattened into columns by ``read``)."""
+
+RECORDS = ("run", "scenario", "options", "stats", "evaluation")
+"""Metadata record names, in the order they are written."""
+
+RUN_FIELDS = (
+    "schema_version", "scenario", "method", "formulation", "scheme", "N", "status", "success",
+    "message", "energy_J", "cost", "max_violation", "dyn_consistency", "setup_s", "solve_s",
+    "iterations", "motion_source", "interpolation", "active_joints", "locked_joints",
+    "gaitbench_version", "git_commit", "python_version", "casadi_version", "ipopt_version",
+    "cvxpy_version", "osqp_version", "mcap_version", "cpu", "cpu_count", "platform",
+    "written_at",
+)
+"""Keys of the ``run`` record (extra metadata given to ``write_log`` adds more)."""
+
+MESSAGE_ENCODING = "json"
+SCHEMA_ENCODING = "jsonschema"
+PROFILE = ""
+"""MCAP header profile: none of the well-known ones (ros1, ros2) applies."""
