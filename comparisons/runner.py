@@ -123,8 +123,10 @@ def execute(
     return rows
 
 
-def run_suite(args, out_stream: TextIO = sys.stdout, err: TextIO = sys.stderr) -> int:
-    """The ``gaitbench run`` command (args from cli)."""
+def run_suite(args, out_stream: TextIO | None = None, err: TextIO | None = None) -> int:
+    """The ``gaitbench run`` command (args from cli); streams default to stdout/stderr."""
+    out_stream = out_stream or sys.stdout
+    err = err or sys.stderr
     from .suites import select
 
     if args.jobs < 1:

@@ -1,0 +1,160 @@
+"""gaitbench run: rows per run, failures as rows, resume, --jobs 2 and Dask agree with --jobs 1.
+
+The runner is exercised with two tiny methods registered for the test: 'fake-guess' returns
+the problem's neutral guess (judged by the real evaluator) and 'fake-crash' raises. So these
+tests check the suite machinery, not any solver.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from gaitbench.comparisons import specs
+from gaitbench.comparisons.cli import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_USAGE, main
+from gaitbench.comparisons.results import COLUMNS, read_results
+from gaitbench.methods import registry
+from gaitbench.problems import Solution, SolveResult, get_scenario
+
+CALLS: list[tuple[str, str, str | None]] = []
+"""(scenario, method, scenario of the guess) per call of a fake method in this process."""
+
+
+@dataclass(frozen=True)
+class FakeOptions:
+    """Options of the fake methods."""
+
+    N: int = 11
+    """Nodes of the neutral guess."""
+    interrupt_on: str = ""
+    """Scenario on which to raise KeyboardInterrupt (a user's Ctrl-C)."""
+
+
+def _guess(problem, options, guess):
+    if problem.name == options.interrupt_on:
+        raise KeyboardInterrupt
+    CALLS.append((problem.name, "fake-guess", guess.scenario if guess else None))
+    x, Q = problem.initial_guess(options.N)
+    t = np.linspace(0.0, problem.duration, options.N)
+    sol = Solution(t, x, Q, lambda s: np.array([np.interp(s, t, q) for q in Q.T]))
+    return SolveResult(problem.name, "fake-guess", True, "converged", options={"N": options.N},
+                       solution=sol, stats={"iterations": 3, "setup_s": 0.5, "solve_s": 1.0,
+                                            "total_s": 1.5})
+
+
+def _crash(problem, options, guess):
+    raise RuntimeError("solver exploded")
+
+
+@pytest.fixture
+def fake(monkeypatch):
+    CALLS.clear()
+    monkeypatch.setitem(registry._REGISTRY, "fake-guess",
+                        registry.MethodSpec("fake-guess", FakeOptions, _guess))
+    monkeypatch.setitem(registry._REGISTRY, "fake-crash",
+                        registry.MethodSpec("fake-crash", FakeOptions, _crash))
+    for lab in (specs.MethodLabel("fake", "fake-guess", {"N": 11}),
+                specs.MethodLabel("fake-chained", "fake-guess", {"N": 7}, guess_from="fake"),
+                specs.MethodLabel("fake-crash", "fake-crash")):
+        monkeypatch.setitem(specs.SPECS, lab.label, lab)
+
+
+def _unreachable(tmp_path: Path) -> Path:
+    """A well-formed scenario whose 2 m step no leg can reach: fails when the problem is built."""
+    text = Path(get_scenario("table1").source).read_text()
+    path = tmp_path / "too_long.toml"
+    path.write_text(text.replace('name = "table1"', 'name = "too_long"')
+                    .replace("length_m = 0.51", "length_m = 2.0"))
+    return path
+
+
+def _stable(df: pd.DataFrame) -> pd.DataFrame:
+    """Rows without the columns that depend on timing or the directory."""
+    return (df.drop(columns=["log", "total_s", "setup_s", "solve_s"]).sort_values("run_id")
+            .reset_index(drop=True))
+
+
+def test_each_run_is_a_row_and_a_failure_is_a_row(fake, tmp_path, capsys):
+    out = tmp_path / "r"
+    code = main(["run", "table1", str(_unreachable(tmp_path)), "--methods", "fake,fake-crash",
+                 "--out", str(out)])
+    assert code == EXIT_FAILED
+    df = read_results(out).set_index("run_id")
+    assert list(read_results(out).columns[: len(COLUMNS)]) == list(COLUMNS)
+    assert len(df) == 4
+    ok = df.loc["table1__fake"]
+    assert ok["success"] and ok["status"] == "converged" and ok["iterations"] == 3
+    assert ok["paper_energy_J"] == get_scenario("table1").paper.energy_J
+    assert np.isfinite(ok["energy_J"]) and ok["energy_J"] > 0
+    crash = df.loc["table1__fake-crash"]
+    assert not crash["success"] and "solver exploded" in crash["message"]
+    for label in ("fake", "fake-crash"):
+        row = df.loc[f"too_long__{label}"]
+        assert not row["success"] and row["status"] == "error" and "BoundaryError" in row["message"]
+    lines = capsys.readouterr().out.splitlines()
+    assert sum(line.startswith("[") for line in lines) == 4
+
+
+def test_resume_after_an_interrupted_run(fake, tmp_path, monkeypatch, capsys):
+    out = tmp_path / "r"
+    args = ["run", "table1", "table2", "--methods", "fake", "--out", str(out)]
+    stop = specs.MethodLabel("fake", "fake-guess", {"N": 11, "interrupt_on": "table2"})
+    with monkeypatch.context() as m:
+        m.setitem(specs.SPECS, "fake", stop)
+        assert main(args) == EXIT_INTERRUPTED
+    assert list(read_results(out)["run_id"]) == ["table1__fake"]
+    first = read_results(out)
+    CALLS.clear()
+    assert main(args) == 0
+    assert [c[0] for c in CALLS] == ["table2"]  # table1 was finished: not run again
+    df = read_results(out).set_index("run_id")
+    assert sorted(df.index) == ["table1__fake", "table2__fake"]
+    pd.testing.assert_series_equal(df.loc["table1__fake"], first.set_index("run_id").iloc[0])
+    CALLS.clear()
+    assert main(args) == 0 and CALLS == []
+    assert "0 to run, 2 already finished" in capsys.readouterr().out
+
+
+def test_the_chained_method_gets_its_guess_from_its_label_first(fake, tmp_path):
+    out = tmp_path / "r"
+    assert main(["run", "table1", "--methods", "fake-chained", "--out", str(out)]) == 0
+    # fake runs first (unrecorded) and is the guess of fake-chained
+    assert CALLS == [("table1", "fake-guess", None), ("table1", "fake-guess", "table1")]
+    assert list(read_results(out)["run_id"]) == ["table1__fake-chained"]
+
+
+def test_two_jobs_give_the_same_rows_as_one(fake, tmp_path):
+    args = ["run", "table1", "table2", "--methods", "fake,fake-crash", "--quiet"]
+    assert main([*args, "--out", str(tmp_path / "one")]) == EXIT_FAILED
+    assert main([*args, "--out", str(tmp_path / "two"), "--jobs", "2"]) == EXIT_FAILED
+    pd.testing.assert_frame_equal(_stable(read_results(tmp_path / "one")),
+                                  _stable(read_results(tmp_path / "two")))
+
+
+def test_dask_local_cluster_on_loopback_gives_the_same_rows(fake, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    args = ["run", "table1", "--methods", "fake,fake-crash", "--quiet"]
+    assert main([*args, "--out", str(tmp_path / "local")]) == EXIT_FAILED
+    with distributed.LocalCluster(n_workers=1, processes=False, threads_per_worker=1,
+                                  host="127.0.0.1", protocol="tcp", dashboard_address=None) as c:
+        assert c.scheduler_address.startswith("tcp://127.0.0.1")
+        assert main([*args, "--out", str(tmp_path / "dask"), "--executor", "dask",
+                     "--scheduler", c.scheduler_address]) == EXIT_FAILED
+    pd.testing.assert_frame_equal(_stable(read_results(tmp_path / "local")),
+                                  _stable(read_results(tmp_path / "dask")))
+
+
+@pytest.mark.parametrize("argv, expected", [
+    (["run", "nope"], "not a suite"),
+    (["run", "table1", "--methods", "fancy"], "unknown method label 'fancy'"),
+    (["run", "table1", "--methods", "fake:M=3"], "unknown option(s) ['M']"),
+    (["report", "/nonexistent/dir"], "no such results directory"),
+])
+def test_bad_input_is_one_line_and_exit_2(fake, argv, expected, capsys):
+    assert main(argv) == EXIT_USAGE
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and expected in err
