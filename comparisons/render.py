@@ -1,0 +1,103 @@
+"""Markdown and LaTeX (booktabs, best value bold) renderings of report DataFrames."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+
+FORMATS = {
+    "energy_J": ".1f", "dE_pct": "+.1f", "mean_speed_kmh": ".2f", "single_support_pct": ".0f",
+    "max_violation": ".1e", "dyn_consistency": ".1e", "success_pct": ".0f", "energy": ".3f",
+    "setup_s": ".3f", "solve_s": ".3f", "iterations": ".3f", "runs": "d",
+}
+"""Number format per column; other numbers use .4g."""
+
+BEST = {
+    "dE_pct": "absmin", "max_violation": "min", "dyn_consistency": "min", "success_pct": "max",
+    "energy": "min", "setup_s": "min", "solve_s": "min", "iterations": "min",
+}
+"""Which value of a column is best (bold in LaTeX); the 'paper' row never competes."""
+
+LATEX_NAMES = {
+    "energy_J": "$E$ (J)", "dE_pct": r"$\Delta E$ (\%)", "mean_speed_kmh": r"$\bar v$ (km/h)",
+    "single_support_pct": r"$P$ (\%)", "max_violation": "max viol.",
+    "dyn_consistency": "dyn. cons. (m)", "success_pct": r"success (\%)",
+    "energy": "energy", "setup_s": "setup", "solve_s": "solve", "iterations": "iter.",
+}
+
+
+def cell(value, column: str) -> str:
+    """One value as text ('' for missing, yes/no for booleans)."""
+    if value is None or value is pd.NA:
+        return ""
+    if isinstance(value, bool | np.bool_):
+        return "yes" if value else "no"
+    if isinstance(value, int | np.integer) and FORMATS.get(column, "d") == "d":
+        return str(int(value))
+    if isinstance(value, float | np.floating):
+        if math.isnan(value):
+            return ""
+        fmt = FORMATS.get(column, ".4g")
+        return str(round(float(value))) if fmt == "d" else format(float(value), fmt)
+    return str(value)
+
+
+def best_rows(df: pd.DataFrame) -> dict[str, set]:
+    """Column -> index labels holding its best value (ties all count)."""
+    out: dict[str, set] = {}
+    rows = df.drop(index=[i for i in df.index if i == "paper"])
+    for col, rule in BEST.items():
+        if col not in rows:
+            continue
+        vals = pd.to_numeric(rows[col], errors="coerce").astype(float)
+        if rule == "absmin":
+            vals = vals.abs()
+        if vals.notna().sum() < 2:
+            continue
+        target = vals.max() if rule == "max" else vals.min()
+        out[col] = {i for i, v in vals.items() if v == target}
+    return out
+
+
+def to_markdown(df: pd.DataFrame) -> str:
+    """A GitHub-flavoured Markdown table (index as the first column)."""
+    head = [df.index.name or ""] + [str(c) for c in df.columns]
+    lines = ["| " + " | ".join(head) + " |",
+             "|" + "|".join(["---"] + ["---:"] * len(df.columns)) + "|"]
+    for idx, row in df.iterrows():
+        cells = [str(idx)] + [cell(row[c], c) for c in df.columns]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def _tex(text: str) -> str:
+    for a, b in (("\\", r"\textbackslash{}"), ("_", r"\_"), ("%", r"\%"), ("&", r"\&"),
+                 ("#", r"\#")):
+        text = text.replace(a, b)
+    return text
+
+
+def to_latex(df: pd.DataFrame, caption: str = "", label: str = "") -> str:
+    """A booktabs table; the best value of each column in BEST is bold."""
+    best = best_rows(df)
+    cols = "l" + "r" * len(df.columns)
+    head = [_tex(df.index.name or "")] + [LATEX_NAMES.get(c, _tex(str(c))) for c in df.columns]
+    lines = [r"\begin{table}[htbp]", r"\centering"]
+    if caption:
+        lines.append(rf"\caption{{{_tex(caption)}}}")
+    if label:
+        lines.append(rf"\label{{{label}}}")
+    lines += [rf"\begin{{tabular}}{{{cols}}}", r"\toprule", " & ".join(head) + r" \\",
+              r"\midrule"]
+    for idx, row in df.iterrows():
+        cells = [_tex(str(idx))]
+        for c in df.columns:
+            text = _tex(cell(row[c], c))
+            if text and idx in best.get(c, ()):
+                text = rf"\textbf{{{text}}}"
+            cells.append(text)
+        lines.append(" & ".join(cells) + r" \\")
+    lines += [r"\bottomrule", r"\end{tabular}", r"\end{table}"]
+    return "\n".join(lines)

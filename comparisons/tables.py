@@ -1,0 +1,94 @@
+"""The report's tables as DataFrames: one source for Markdown, LaTeX and CSV.
+
+Suite summaries follow qpbenchmark: a shifted geometric mean per method,
+sgm(x; s) = (prod (x_i + s))^(1/n) - s, divided by the best method's, so the best is 1.0.
+A failed run counts as the largest value any method reached on that metric in the suite
+(qpbenchmark counts the time limit), so failing is never cheaper than succeeding.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+SHIFTS = {"setup_s": 0.1, "solve_s": 0.1, "iterations": 10.0}
+"""Shift s per metric: 0.1 s for times, 10 iterations (small values do not dominate)."""
+
+
+def shifted_geometric_mean(values, shift: float) -> float:
+    """sgm(x; s) = exp(mean(log(x + s))) - s; NaN for an empty input."""
+    x = np.asarray(values, dtype=float)
+    if x.size == 0 or np.isnan(x).all():
+        return float("nan")
+    return float(np.exp(np.mean(np.log(x + shift))) - shift)
+
+
+def reproduction_table(df: pd.DataFrame, scenario: str) -> pd.DataFrame:
+    """The paper's published values beside ours per method for one scenario.
+
+    Rows: 'paper', then each method. Columns: success, energy_J, dE_pct (relative
+    difference to the paper's energy, %), mean_speed_kmh, single_support_pct,
+    max_violation.
+    """
+    rows = df[df["scenario"] == scenario]
+    if rows.empty:
+        return pd.DataFrame()
+    first = rows.iloc[0]
+    paper_E = float(first["paper_energy_J"])
+    out = [{"method": "paper", "success": pd.NA, "energy_J": paper_E, "dE_pct": np.nan,
+            "mean_speed_kmh": float(first["paper_mean_speed_kmh"]),
+            "single_support_pct": float(first["paper_single_support_pct"]),
+            "max_violation": np.nan}]
+    for _, r in rows.iterrows():
+        E = float(r["energy_J"])
+        out.append({"method": r["method"], "success": bool(r["success"]), "energy_J": E,
+                    "dE_pct": 100.0 * (E - paper_E) / paper_E,
+                    "mean_speed_kmh": float(r["mean_speed_kmh"]),
+                    "single_support_pct": float(r["single_support_pct"]),
+                    "max_violation": float(r["max_violation"])})
+    table = pd.DataFrame(out).set_index("method")
+    table["success"] = table["success"].astype("boolean")
+    return table
+
+
+def method_comparison(df: pd.DataFrame) -> pd.DataFrame:
+    """Per method: runs, success_pct, energy, max_violation, dyn_consistency, setup_s,
+    solve_s, iterations.
+
+    energy is the geometric mean over the scenarios every method solved, normalised to the
+    best method; setup_s, solve_s and iterations are shifted geometric means over every
+    scenario (failures at the suite's largest value), normalised to the best;
+    max_violation and dyn_consistency are the largest over the method's successful runs.
+    """
+    methods = list(dict.fromkeys(df["method"]))
+    ok = df["success"].fillna(False).astype(bool)
+    table = pd.DataFrame(index=pd.Index(methods, name="method"))
+    table["runs"] = [int((df["method"] == m).sum()) for m in methods]
+    table["success_pct"] = [100.0 * ok[df["method"] == m].mean() for m in methods]
+
+    solved = df[ok].pivot_table(index="scenario", columns="method", values="energy_J",
+                                aggfunc="first")
+    common = solved.reindex(columns=methods).dropna()
+    energy = pd.Series({m: shifted_geometric_mean(common[m], 0.0) if len(common) else np.nan
+                        for m in methods})
+    table["energy"] = energy / energy.min()
+    for col in ("max_violation", "dyn_consistency"):
+        table[col] = [df.loc[ok & (df["method"] == m), col].max() for m in methods]
+    for col, shift in SHIFTS.items():
+        worst = df[col].astype(float).max()
+        vals = df[col].astype(float).where(ok, worst)
+        sgm = pd.Series({m: shifted_geometric_mean(vals[df["method"] == m], shift)
+                         for m in methods})
+        table[col] = sgm / sgm.min()
+    return table
+
+
+def environment_table(df: pd.DataFrame, date: str) -> pd.DataFrame:
+    """CPU, versions, commits and date of the runs (one row per distinct value)."""
+    items = []
+    for key in ("cpu", "versions", "commit"):
+        values = sorted(set(df[key].dropna().astype(str))) if key in df else []
+        items.append((key, "; ".join(values) if values else "unknown"))
+    items.append(("date", date))
+    items.append(("runs", str(len(df))))
+    return pd.DataFrame(items, columns=["item", "value"]).set_index("item")
