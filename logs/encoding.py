@@ -41,9 +41,18 @@ def plain(value: Any) -> Any:
     return str(value)
 
 
+def _default(value: Any) -> Any:
+    if isinstance(value, np.ndarray | np.generic):
+        return value.tolist()
+    return str(value)
+
+
 def dumps(value: Any) -> str:
-    """Compact JSON text of ``value`` after ``plain`` (never NaN or Infinity)."""
-    return json.dumps(plain(value), separators=(",", ":"), allow_nan=False)
+    """Compact JSON text of ``value`` as ``plain`` makes it (never NaN or Infinity)."""
+    try:  # fast path: nothing to replace (json refuses non-finite numbers here)
+        return json.dumps(value, separators=(",", ":"), allow_nan=False, default=_default)
+    except ValueError:
+        return json.dumps(plain(value), separators=(",", ":"), allow_nan=False)
 
 
 def encode(value: Any) -> bytes:

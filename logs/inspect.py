@@ -1,0 +1,201 @@
+"""``gaitbench inspect FILE...``: a readable summary of run logs, CSV export, quick-look plot.
+
+The ``gaitbench`` command wires ``add_arguments`` and ``run_inspect`` into its ``inspect``
+sub-command; ``python -m gaitbench.logs.inspect`` runs the same thing on its own.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Any, TextIO
+
+from .encoding import dumps
+from .errors import LogError
+from .layout import FOXGLOVE_TOPICS
+from .reader import RunLog, read, time_range
+
+
+class _ExportAction(argparse.Action):
+    """``--export csv DIR``: sets ``export_csv`` to DIR (csv is the one format)."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        fmt, folder = values
+        if fmt != "csv":
+            parser.error(f"{option_string}: unknown format {fmt!r}; valid: ['csv']")
+        namespace.export_csv = folder
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add ``files``, ``--export csv DIR`` (-> ``export_csv``) and ``--plot`` to ``parser``."""
+    parser.add_argument("files", nargs="+", metavar="FILE", help="MCAP run logs")
+    parser.add_argument("--export", nargs=2, metavar=("csv", "DIR"), action=_ExportAction,
+                        dest="export_csv", default=None,
+                        help="write each topic as DIR/<log name>/<topic>.csv, and the "
+                        "metadata as metadata.json")
+    parser.add_argument("--plot", action="store_true",
+                        help="write a quick-look PNG of q, torques and N_A/N_B next to each log")
+
+
+def _fmt(v: Any) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, float):
+        return f"{v:.6g}" if math.isfinite(v) else str(v)
+    if isinstance(v, dict | list):
+        return dumps(v)
+    return str(v)
+
+
+def summary(log: RunLog) -> str:
+    """The readable summary of one log."""
+    run = log.run
+    sc = log.metadata.get("scenario", {})
+    ev = log.metadata.get("evaluation", {})
+    lines = [f"{log.path}  ({log.path.stat().st_size / 1024:.1f} KiB)"]
+
+    def row(label: str, text: str):
+        lines.append(f"  {label:<10} {text}")
+
+    row("scenario", f"{_fmt(run.get('scenario'))}  {sc.get('title', '')}".rstrip())
+    details = ", ".join(f"{k}={_fmt(run.get(k))}" for k in ("formulation", "scheme", "N")
+                        if run.get(k) is not None)
+    row("method", f"{_fmt(run.get('method'))}" + (f"  ({details})" if details else ""))
+    ok = "success" if run.get("success") else "FAILED"
+    row("status", f"{_fmt(run.get('status'))}  [{ok}]")
+    if run.get("message"):
+        row("message", str(run["message"]).strip().replace("\n", "\n" + " " * 13))
+    row("energy", f"{_fmt(run.get('energy_J'))} J   cost J = {_fmt(run.get('cost'))}   "
+                  f"max violation = {_fmt(run.get('max_violation'))}   dyn consistency = "
+                  f"{_fmt(run.get('dyn_consistency'))} m")
+    if ev.get("violations"):
+        row("violations", _fmt(ev["violations"]))
+    state = log.topics.get("/biped/state")
+    rng = time_range(state) if state is not None else None
+    if rng:
+        row("motion", f"{rng[1] - rng[0]:.6g} s  (t = {rng[0]:.6g} .. {rng[1]:.6g} s, "
+                      f"{len(state)} samples from {_fmt(run.get('motion_source'))})")
+    else:
+        row("motion", "none recorded")
+    row("solver", f"iterations = {_fmt(run.get('iterations'))}   setup = "
+                  f"{_fmt(run.get('setup_s'))} s   solve = {_fmt(run.get('solve_s'))} s")
+    lines.append("  topics")
+    for topic, df in log.topics.items():
+        r = time_range(df)
+        span = f"{r[0]:.6g} .. {r[1]:.6g} s" if r else "-"
+        if topic == "/solver/iteration" and not df.empty:
+            span = f"iterations {int(df['iter'].min())} .. {int(df['iter'].max())}"
+        lines.append(f"    {topic:<20} {len(df):>6} msgs   {span}")
+    lines.append("  metadata")
+    shown = ("scenario", "method", "formulation", "scheme", "N", "status", "success", "message",
+             "energy_J", "cost", "max_violation", "dyn_consistency", "setup_s", "solve_s",
+             "iterations")
+    for k, v in run.items():
+        if k not in shown:
+            lines.append(f"    run.{k:<22} {_fmt(v)}")
+    for name, rec in log.metadata.items():
+        if name != "run":
+            lines.append(f"    record {name!r}: {len(rec)} fields")
+    for name, data in log.attachments.items():
+        lines.append(f"    attachment {name!r}: {len(data)} bytes")
+    return "\n".join(lines)
+
+
+def export_csv(log: RunLog, folder: Path) -> Path:
+    """Write each topic of ``log`` as CSV (Foxglove topics with the message as JSON text) and
+    the metadata as JSON into ``folder/<log stem>/``. Returns that folder."""
+    out = folder / log.path.stem
+    out.mkdir(parents=True, exist_ok=True)
+    for topic, df in log.topics.items():
+        name = topic.strip("/").replace("/", "_") + ".csv"
+        if topic in FOXGLOVE_TOPICS:
+            df = df.assign(message=[dumps(m) for m in df["message"]])
+        df.to_csv(out / name, index=False)
+    (out / "metadata.json").write_text(json.dumps(log.metadata, indent=2) + "\n")
+    return out
+
+
+def plot(log: RunLog, path: Path | None = None) -> Path | None:
+    """Quick-look PNG of q (deg), torques and N_A, N_B against t. None without motion."""
+    state = log.topics.get("/biped/state")
+    if state is None or state.empty:
+        return None
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    torque = log.topics["/biped/torque"]
+    contact = log.topics["/biped/contact"]
+    fig, axes = plt.subplots(3, 1, figsize=(7, 8), sharex=True)
+    for j in range(1, 7):
+        axes[0].plot(state["t"], state[f"q_{j}"] * 180 / math.pi, label=f"q{j}")
+        axes[1].plot(torque["t"], torque[f"tau_{j}"], label=f"Q{j}")
+    axes[2].plot(contact["t"], contact["N_A"], label="N_A (heel)")
+    axes[2].plot(contact["t"], contact["N_B"], label="N_B (toe)")
+    for ax, ylabel in zip(axes, ("joint angle (deg)", "torque (N m)", "normal force (N)"),
+                          strict=True):
+        ax.set_ylabel(ylabel)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize="small", ncol=3)
+    axes[2].set_xlabel("t (s)")
+    run = log.run
+    fig.suptitle(f"{run.get('scenario')} / {run.get('method')}: {run.get('status')}")
+    fig.tight_layout()
+    path = path or log.path.with_suffix(".png")
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def run_inspect(files: list[str], export_csv: str | None = None, plot: bool = False,
+                out: TextIO = sys.stdout, err: TextIO | None = None) -> int:
+    """Summarise each log; optionally export CSV and write quick-look plots.
+
+    Args:
+        files: MCAP logs.
+        export_csv: folder for the CSV export (None: no export).
+        plot: write ``<log>.png`` next to each log.
+        out: where summaries go; err: where problems go (default stderr).
+
+    Returns:
+        0 if every file was read, 1 if any was not (each failure is reported, the other files
+        are still summarised).
+    """
+    err = err if err is not None else sys.stderr
+    status = 0
+    for i, name in enumerate(files):
+        try:
+            log = read(name)
+        except LogError as exc:
+            print(f"error: {exc}", file=err)
+            status = 1
+            continue
+        if i:
+            print(file=out)
+        print(summary(log), file=out)
+        if export_csv is not None:
+            print(f"  exported   {_export(log, Path(export_csv))}", file=out)
+        if plot:
+            png = _plot(log)
+            print(f"  plot       {png if png else 'none (no motion recorded)'}", file=out)
+    return status
+
+
+_export, _plot = export_csv, plot
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Stand-alone entry point: ``python -m gaitbench.logs.inspect FILE...``."""
+    parser = argparse.ArgumentParser(prog="python -m gaitbench.logs.inspect",
+                                     description=__doc__.splitlines()[0])
+    add_arguments(parser)
+    args = parser.parse_args(argv)
+    return run_inspect(args.files, export_csv=args.export_csv, plot=args.plot)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
