@@ -1,0 +1,110 @@
+"""``gaitbench bench``: collocation solve time against mesh size N, cold and warm.
+
+Cold runs start from the problem's neutral guess; warm runs from the solution of the same
+scheme on the next coarser mesh. The fitted exponent is the slope of log(solve_s) against
+log(N) over the successful runs of each (scheme, start).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import TextIO
+
+import numpy as np
+import pandas as pd
+
+from .errors import UsageError
+from .render import to_markdown
+from .specs import MethodLabel, build_options
+
+
+def parse_list(text: str, conv, what: str) -> list:
+    """Comma-separated values. Raises UsageError on a bad item."""
+    try:
+        items = [conv(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise UsageError(f"{what}: cannot read {text!r} as a comma-separated list") from None
+    if not items:
+        raise UsageError(f"{what}: empty list")
+    return items
+
+
+def fitted_exponent(N, seconds) -> float:
+    """Slope of log(seconds) against log(N) (NaN with fewer than two finite points)."""
+    N, s = np.asarray(N, float), np.asarray(seconds, float)
+    keep = np.isfinite(s) & (s > 0)
+    if keep.sum() < 2:
+        return float("nan")
+    return float(np.polyfit(np.log(N[keep]), np.log(s[keep]), 1)[0])
+
+
+def run_bench(problem, sizes: list[int], schemes: list[str], formulation: str,
+              stream: TextIO) -> pd.DataFrame:
+    """One row per (scheme, N, start) with status, success, solve_s, total_s, iterations,
+    energy_J."""
+    from gaitbench.methods import solve
+
+    rows = []
+    for scheme in schemes:
+        previous = None
+        for N in sorted(sizes):
+            label = MethodLabel(f"collocation-{formulation}-{scheme}", "collocation",
+                                {"formulation": formulation, "scheme": scheme, "N": N})
+            options = build_options(label)
+            starts = [("cold", None)] + ([("warm", previous)] if previous is not None else [])
+            cold = None
+            for start, guess in starts:
+                res = solve(problem, "collocation", options, guess)
+                ev = res.evaluation
+                row = dict(scheme=scheme, N=N, start=start, success=bool(res.success),
+                           status=res.status, solve_s=res.stats.get("solve_s", math.nan),
+                           total_s=res.stats.get("total_s", math.nan),
+                           iterations=res.stats.get("iterations"),
+                           energy_J=ev.energy_J if ev else math.nan)
+                rows.append(row)
+                print(f"{scheme:<16} N={N:<5} {start:<4} {'ok' if res.success else 'FAIL':<4} "
+                      f"solve={row['solve_s']:.2f} s it={row['iterations']}", file=stream,
+                      flush=True)
+                if start == "cold":
+                    cold = res
+            previous = cold if cold is not None and cold.success else None
+    return pd.DataFrame(rows)
+
+
+def bench_command(args, stream: TextIO) -> int:
+    """The ``gaitbench bench`` command."""
+    from gaitbench.problems import Problem, get_scenario
+
+    from .figures import _plt, save
+
+    sizes = parse_list(args.sizes, int, "--sizes")
+    schemes = parse_list(args.schemes, str, "--schemes")
+    problem = Problem(get_scenario(args.scenario))
+    df = run_bench(problem, sizes, schemes, args.formulation, stream)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    df.to_csv(out / "bench.csv", index=False)
+    ok = df[df["success"]]
+    fits = pd.DataFrame(
+        [{"scheme": s, "start": st, "exponent": fitted_exponent(g["N"], g["solve_s"])}
+         for (s, st), g in ok.groupby(["scheme", "start"])],
+        columns=["scheme", "start", "exponent"],
+    )
+    fits.to_csv(out / "bench_fit.csv", index=False)
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(5, 4))
+    for (s, st), g in ok.groupby(["scheme", "start"]):
+        k = fitted_exponent(g["N"], g["solve_s"])
+        ax.loglog(g["N"], g["solve_s"], "o-" if st == "cold" else "s--",
+                  label=f"{s} {st} (N^{k:.2f})")
+    ax.set_xlabel("mesh size N")
+    ax.set_ylabel("solve time (s)")
+    ax.set_title(f"{problem.name}: solve time against N")
+    if not ok.empty:
+        ax.legend(fontsize=7)
+    save(fig, out / "bench")
+    print(to_markdown(df.set_index("scheme")), file=stream)
+    print(to_markdown(fits.set_index("scheme")), file=stream)
+    print(f"wrote {out}/bench.csv, bench_fit.csv, bench.png, bench.pdf", file=stream)
+    return 0 if df["success"].all() else 1

@@ -1,0 +1,88 @@
+"""gaitbench bench and sweep on tiny grids, with a stand-in collocation method whose solve
+time is known (c N^1.5), so the fitted exponent and the warm starts can be checked exactly."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from gaitbench.comparisons import specs
+from gaitbench.comparisons.bench import fitted_exponent
+from gaitbench.comparisons.cli import main
+from gaitbench.methods import registry
+from gaitbench.problems import Solution, SolveResult
+
+GUESSES: list[str | None] = []
+
+
+@dataclass(frozen=True)
+class StandInOptions:
+    """Options shaped like the collocation method's."""
+
+    formulation: str = "hard"
+    """Unused."""
+    scheme: str = "trapezoidal"
+    """Unused."""
+    N: int = 10
+    """Mesh size: sets the reported solve time 1e-3 N^1.5 s."""
+
+
+def _run(problem, options, guess):
+    GUESSES.append(guess.scenario if guess else None)
+    x, Q = problem.initial_guess(5)
+    t = np.linspace(0.0, problem.duration, 5)
+    sol = Solution(t, x, Q, lambda s: np.array([np.interp(s, t, q) for q in Q.T]))
+    return SolveResult(problem.name, "collocation", True, "converged", solution=sol,
+                       stats={"solve_s": 1e-3 * options.N**1.5, "total_s": 0.0,
+                              "iterations": 1})
+
+
+@pytest.fixture
+def stand_in(monkeypatch):
+    registry.available()  # import the real packages first so they do not re-register later
+    GUESSES.clear()
+    monkeypatch.setitem(registry._REGISTRY, "collocation",
+                        registry.MethodSpec("collocation", StandInOptions, _run))
+    monkeypatch.setitem(specs.SPECS, "stand-in",
+                        specs.MethodLabel("stand-in", "collocation", {"N": 10}))
+
+
+def test_fitted_exponent_of_a_power_law():
+    N = np.array([25, 50, 100, 200])
+    assert fitted_exponent(N, 0.01 * N**2.0) == pytest.approx(2.0)
+
+
+def test_bench_table_and_exponent(stand_in, tmp_path, capsys):
+    out = tmp_path / "b"
+    assert main(["bench", "--sizes", "10,20,40", "--schemes", "trapezoidal", "--out",
+                 str(out)]) == 0
+    df = pd.read_csv(out / "bench.csv")
+    assert list(df["start"]) == ["cold", "cold", "warm", "cold", "warm"]
+    assert GUESSES == [None, None, "table1", None, "table1"]  # warm: from the coarser mesh
+    fits = pd.read_csv(out / "bench_fit.csv").set_index("start")
+    assert fits.loc["cold", "exponent"] == pytest.approx(1.5)
+    assert (out / "bench.png").exists() and (out / "bench.pdf").exists()
+
+
+def test_sweep_warm_starts_from_neighbours_and_maps_failures(stand_in, tmp_path, capsys):
+    out = tmp_path / "s"
+    code = main(["sweep", "--lengths", "0.5:2.0:2", "--durations", "0.32:0.34:2",
+                 "--method", "stand-in", "--out", str(out)])
+    assert code == 1  # the 2 m steps are unreachable
+    df = pd.read_csv(out / "sweep.csv", keep_default_na=False, na_values=[""])
+    assert len(df) == 4
+    short, long = df[df["step_length"] == 0.5], df[df["step_length"] == 2.0]
+    assert short["success"].all() and not long["success"].any()
+    assert long["message"].str.contains("BoundaryError").all()
+    # the second short cell starts from the first one
+    assert sorted(short["warm_from"].fillna("")) == ["", "L0.500_T0.320"]
+    for name in ("sweep_energy", "sweep_success"):
+        assert (out / f"{name}.png").exists() and (out / f"{name}.pdf").exists()
+
+
+def test_bad_grid_is_a_usage_error(capsys):
+    assert main(["sweep", "--lengths", "0.5:0.6"]) == 2
+    assert "START:STOP:COUNT" in capsys.readouterr().err
