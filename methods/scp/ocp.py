@@ -91,6 +91,14 @@ class Mesh:
         self._lin = lin.map(self.K)
         self._f = ocp.f.map(self.K)
         self._g = ocp.g.map(self.K) if ocp.g is not None else None
+        # Rows of g that depend on the state only are data at the fixed end nodes, not
+        # decisions (e.g. a scenario whose end posture touches or dips below the ground):
+        # they are not imposed there.
+        self.g_mask = np.ones((self.K, ocp.ng))
+        if ocp.g is not None:
+            on_u = {i for i, _ in self.entries(3)}
+            state_only = [i for i in range(ocp.ng) if i not in on_u]
+            self.g_mask[0, state_only] = self.g_mask[-1, state_only] = 0.0
 
     def entries(self, which: int) -> list[tuple[int, int]]:
         """(row, col) of the nonzeros of Jacobian ``which``: 0 df/dx, 1 df/du, 2 dg/dx,
@@ -114,7 +122,7 @@ class Mesh:
         return X[1:] - X[:-1] - 0.5 * self.h * (F[1:] + F[:-1])
 
     def constraints(self, X: np.ndarray, U: np.ndarray) -> np.ndarray:
-        """g at the nodes (K, ng)."""
+        """g at the nodes (K, ng) (imposed where ``g_mask`` is 1)."""
         if self._g is None:
             return np.zeros((self.K, 0))
         return np.array(self._g(X.T, U.T)).T

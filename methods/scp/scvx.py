@@ -66,7 +66,7 @@ def trust_update(rho: float, eta: float, opt: SCPOptions) -> tuple[bool, float]:
 def infeasibility(mesh: Mesh, X: np.ndarray, U: np.ndarray) -> tuple[float, float]:
     """(sum, max) of |defects| and constraint violations g+ of a trajectory."""
     d = np.abs(mesh.defects(X, U))
-    g = np.maximum(mesh.constraints(X, U), 0.0)
+    g = mesh.g_mask * np.maximum(mesh.constraints(X, U), 0.0)
     total = float(d.sum() + g.sum())
     worst = float(max(d.max(initial=0.0), g.max(initial=0.0)))
     return total, worst
@@ -95,7 +95,8 @@ def scvx(
         osqp_s += qp.osqp_s
         qp_wall += qp.wall_s
         compile_s += qp.compile_s
-        if qp.X is None or not qp.status.startswith("optimal"):
+        # An inexact QP answer is still a candidate step: the ratio test judges it.
+        if qp.X is None or qp.status not in ("optimal", "optimal_inaccurate", "user_limit"):
             status, message = "qp_failed", f"iteration {it}: OSQP status {qp.status}"
             break
         dL = J - qp.predicted

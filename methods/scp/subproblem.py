@@ -5,7 +5,8 @@ g ~ e_k + G_k x + H_k u (the affine parts c, e absorb f(Xr,Ur) - A Xr - B Ur), s
 
     min   sum_k w_k 1/2 u_k' R u_k + lambda (sum |V| + sum S) + mu/2 |(X, U) - (Xr, Ur)|^2
     s.t.  x_{k+1} - x_k - h/2 (flin_k + flin_{k+1}) = V_k     k = 0..N-1  (virtual control)
-          glin_k <= S_k,  S_k >= 0                           k = 0..N    (virtual buffers)
+          glin_k <= S_k,  S_k >= 0                           k = 0..N    (virtual buffers;
+          state-only rows are not penalised at the fixed end nodes, see Mesh.g_mask)
           |u_k| <= u_max,  x_0 = x^i,  x_N = x^f
           |X - Xr| <= eta,  |U - Ur| <= eta                  (infinity-norm trust region)
 
@@ -104,7 +105,7 @@ class Subproblem:
             gcols = _affine(self.e, [self.G, self.H], ent[2:], [self.X, self.U], ng)
             self.glin = cp.vstack(gcols).T
             cons.append(self.glin <= self.S)
-            violation = violation + cp.sum(self.S)
+            violation = violation + cp.sum(cp.multiply(mesh.g_mask, self.S))
         prox = cp.sum_squares(self.dX) + cp.sum_squares(self.dU)
         self.problem = cp.Problem(
             cp.Minimize(self.cost + self.lam * violation + 0.5 * self.mu * prox), cons
@@ -138,7 +139,7 @@ class Subproblem:
         """sum |V| + sum max(0, glin) at the current variable values."""
         total = float(np.abs(self.defect.value).sum())
         if self.glin is not None:
-            total += float(np.maximum(self.glin.value, 0.0).sum())
+            total += float((self.mesh.g_mask * np.maximum(self.glin.value, 0.0)).sum())
         return total
 
     def solve(self, osqp: dict) -> QPOutcome:

@@ -1,0 +1,140 @@
+"""SCP (SCvx) method: the subproblem is the linearisation, the trust region works, and the
+iteration reaches a known optimum."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from gaitbench.methods.scp.method import starting_point, subproblem
+from gaitbench.methods.scp.ocp import ConvexifiableOCP, Mesh
+from gaitbench.methods.scp.options import SCPOptions
+from gaitbench.methods.scp.scvx import scvx, trust_update
+from gaitbench.methods.scp.subproblem import Subproblem
+from gaitbench.problems import paper_problem
+
+
+def _double_integrator() -> ConvexifiableOCP:
+    """x'' = u on [0, 1], (0, 0) -> (1, 0), min int u^2: u* = 6 - 12 t, J* = 12."""
+    x = ca.SX.sym("x", 2)
+    u = ca.SX.sym("u", 1)
+    f = ca.Function("f", [x, u], [ca.vertcat(x[1], u)])
+    return ConvexifiableOCP("double_integrator", f, None, np.array([2.0]), np.array([100.0]),
+                            np.zeros(2), np.array([1.0, 0.0]), 1.0)
+
+
+def _pendulum() -> ConvexifiableOCP:
+    """theta'' = u - sin(theta), swing-up (0, 0) -> (pi, 0) in tau = 3."""
+    x = ca.SX.sym("x", 2)
+    u = ca.SX.sym("u", 1)
+    f = ca.Function("f", [x, u], [ca.vertcat(x[1], u - ca.sin(x[0]))])
+    return ConvexifiableOCP("pendulum", f, None, np.array([1.0]), np.array([3.0]),
+                            np.zeros(2), np.array([np.pi, 0.0]), 3.0)
+
+
+def _discrete_optimum(mesh: Mesh) -> tuple[np.ndarray, float]:
+    """The exact optimum of the transcribed (linear-quadratic) double integrator by its KKT
+    system, independent of cvxpy: z = (x_0..x_N, u_0..u_N)."""
+    K, h, N = mesh.K, mesh.h, mesh.N
+    nz = 3 * K
+    P = np.zeros((nz, nz))
+    P[2 * K:, 2 * K:] = np.diag(mesh.weights * mesh.ocp.R[0])
+    rows, rhs = [], []
+    for k in range(N):  # trapezoidal defects of x1' = x2, x2' = u
+        r = np.zeros(nz)
+        r[2 * (k + 1)], r[2 * k], r[2 * k + 1], r[2 * k + 3] = 1, -1, -h / 2, -h / 2
+        rows.append(r)
+        rhs.append(0.0)
+        r = np.zeros(nz)
+        r[2 * (k + 1) + 1], r[2 * k + 1], r[2 * K + k], r[2 * K + k + 1] = 1, -1, -h / 2, -h / 2
+        rows.append(r)
+        rhs.append(0.0)
+    for i, (node, val) in enumerate([(0, 0.0), (0, 0.0), (N, 1.0), (N, 0.0)]):
+        r = np.zeros(nz)
+        r[2 * node + i % 2] = 1.0
+        rows.append(r)
+        rhs.append(val)
+    A, b = np.array(rows), np.array(rhs)
+    kkt = np.block([[P, A.T], [A, np.zeros((len(b), len(b)))]])
+    z = np.linalg.solve(kkt, np.concatenate([np.zeros(nz), b]))[:nz]
+    U = z[2 * K:]
+    return U, mesh.cost(U[:, None])
+
+
+def test_subproblem_is_the_linearisation_of_defects_and_constraints():
+    """c + A x + B u fed to the subproblem equals the defects and g at the reference and
+    their central finite-difference derivative along a random direction (table1)."""
+    problem = paper_problem("table1")
+    N = 4
+    sub = subproblem(problem, N)
+    assert sub.problem.is_dpp()
+    mesh = sub.mesh
+    X, U, _ = starting_point(problem, N, None)
+    rng = np.random.default_rng(0)
+    X = X + 0.05 * rng.standard_normal(X.shape)
+    U = U + 0.05 * rng.standard_normal(U.shape)
+    dX, dU = rng.standard_normal(X.shape), rng.standard_normal(U.shape)
+    sub.set_reference(X, U, eta=1.0, lam=1.0)
+
+    def linear(Xv, Uv):
+        sub.X.value, sub.U.value = Xv, Uv
+        return sub.defect.value.copy(), sub.glin.value.copy()
+
+    d0, g0 = linear(X, U)
+    np.testing.assert_allclose(d0, mesh.defects(X, U), atol=1e-12)
+    np.testing.assert_allclose(g0, mesh.constraints(X, U), atol=1e-12)
+    d1, g1 = linear(X + dX, U + dU)
+    eps = 1e-6
+    fd_d = (mesh.defects(X + eps * dX, U + eps * dU)
+            - mesh.defects(X - eps * dX, U - eps * dU)) / (2 * eps)
+    fd_g = (mesh.constraints(X + eps * dX, U + eps * dU)
+            - mesh.constraints(X - eps * dX, U - eps * dU)) / (2 * eps)
+    np.testing.assert_allclose(d1 - d0, fd_d, rtol=1e-6, atol=1e-6)
+    np.testing.assert_allclose(g1 - g0, fd_g, rtol=1e-6, atol=1e-6)
+
+
+@pytest.mark.parametrize(("rho", "accept", "factor"),
+                         [(-1.0, False, 0.5), (0.1, True, 0.5), (0.5, True, 1.0), (0.9, True, 2.0)])
+def test_trust_region_rule(rho, accept, factor):
+    """The SCvx update of the scvx docstring with rho0 = 0, rho1 = 0.25, rho2 = 0.7."""
+    opt = SCPOptions()
+    assert trust_update(rho, 0.5, opt) == (accept, 0.5 * factor)
+
+
+def test_rejected_step_is_not_taken():
+    """On the pendulum swing-up from rest with a large trust region, the first linearisation
+    (sin theta ~ theta) is poor: rejected steps leave the reference and shrink the radius."""
+    mesh = Mesh(_pendulum(), 20)
+    opt = SCPOptions(N=20, trust_radius=4.0, trust_max=8.0, max_iter=40)
+    out = scvx(Subproblem(mesh), np.zeros((21, 2)), np.zeros((21, 1)), opt)
+    hist = out.history
+    rejected = [i for i, h in enumerate(hist[:-1]) if not h["accepted"]]
+    assert rejected, "this start is expected to produce at least one rejected step"
+    for i in rejected:
+        assert hist[i + 1]["J_ref"] == hist[i]["J_ref"]
+        assert hist[i + 1]["trust_radius"] == pytest.approx(hist[i]["trust_radius"] / 2)
+        assert hist[i]["ratio"] < opt.rho0
+    assert out.converged, out.message
+    # The returned trajectory is the last accepted one and satisfies the dynamics.
+    assert np.abs(mesh.defects(out.X, out.U)).max() <= opt.feas_tol
+
+
+def test_double_integrator_reaches_the_known_optimum():
+    """SCP returns the exact optimum of the transcribed problem (KKT solve), and that
+    optimum tends to the analytic J* = 12, u* = 6 - 12 t as the mesh is refined."""
+    ocp = _double_integrator()
+    errors = []
+    for N in (10, 20):
+        mesh = Mesh(ocp, N)
+        opt = SCPOptions(N=N, trust_radius=4.0, trust_max=64.0,
+                         osqp={"eps_abs": 1e-7, "eps_rel": 1e-7, "max_iter": 200000})
+        out = scvx(Subproblem(mesh), np.zeros((N + 1, 2)), np.zeros((N + 1, 1)), opt)
+        assert out.converged, out.message
+        U_kkt, J_kkt = _discrete_optimum(mesh)
+        np.testing.assert_allclose(out.U[:, 0], U_kkt, atol=1e-4)
+        assert mesh.cost(out.U) == pytest.approx(J_kkt, rel=1e-6)
+        errors.append(abs(J_kkt - 12.0))
+        t = np.linspace(0.0, 1.0, N + 1)
+        assert np.abs(U_kkt - (6 - 12 * t)).max() < 6 * mesh.h
+    assert errors[1] < 0.6 * errors[0]
