@@ -12,6 +12,7 @@ import datetime
 import hashlib
 import os
 import uuid
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -69,6 +70,7 @@ def run_record(problem: Problem, result: SolveResult, motion: Motion | None,
         "locked_joints": {str(j + 1): v for j, v in problem.model.locked.items()},
         **provenance(),
         "written_at": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+        "log_note": "",
     }
     run.update(extra or {})
     return run
@@ -130,7 +132,14 @@ def _attachment(problem: Problem) -> tuple[str, str, bytes]:
 
 
 def _write(stream, problem: Problem, result: SolveResult, extra: dict[str, Any] | None):
-    motion = motion_of(problem, result)
+    note = ""
+    try:
+        motion = motion_of(problem, result)
+        messages = list(_messages(problem, result, motion))
+    except Exception as exc:  # noqa: BLE001 - the log must exist even if the motion is broken
+        note = f"motion not recorded: {type(exc).__name__}: {exc}"
+        motion = None
+        messages = list(_messages(problem, replace(result, costate=None), None))
     writer = Writer(stream, compression=CompressionType.ZSTD)
     writer.start(profile=PROFILE, library=f"gaitbench {provenance()['gaitbench_version']}")
     channels = {}
@@ -139,7 +148,7 @@ def _write(stream, problem: Problem, result: SolveResult, extra: dict[str, Any] 
                                      data=schema_text(name).encode("utf-8"))
         channels[topic] = writer.register_channel(topic=topic, message_encoding=MESSAGE_ENCODING,
                                                   schema_id=sid)
-    messages = sorted(_messages(problem, result, motion), key=lambda m: m[1])
+    messages.sort(key=lambda m: m[1])
     sequence = dict.fromkeys(TOPICS, 0)
     for topic, ns, msg in messages:
         writer.add_message(channel_id=channels[topic], log_time=ns, publish_time=ns,
@@ -148,7 +157,8 @@ def _write(stream, problem: Problem, result: SolveResult, extra: dict[str, Any] 
     name, media, data = _attachment(problem)
     now = int(datetime.datetime.now(datetime.UTC).timestamp() * 1e9)
     writer.add_attachment(create_time=now, log_time=0, name=name, media_type=media, data=data)
-    for rec, values in _records(problem, result, motion, extra).items():
+    for rec, values in _records(problem, result, motion, {"log_note": note, **(extra or {})}
+                                ).items():
         writer.add_metadata(name=rec, data={str(k): dumps(v) for k, v in values.items()})
     writer.finish()
 

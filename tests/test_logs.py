@@ -310,3 +310,14 @@ def test_two_concurrent_writers_both_leave_complete_files(tmp_path):
         assert len(log.topics["/biped/state"]) == 41
     assert read(paths[0]).run["method"] == "first" and read(paths[1]).run["method"] == "second"
     assert read(tmp_path / "same.mcap").run["method"] in ("first", "second")
+
+
+def test_a_motion_that_cannot_be_completed_still_gives_a_file(table1, tmp_path):
+    """Nodes of the wrong width (a method bug) cannot be turned into q, dq, ...: the file
+    keeps status, metadata and solver history and says why the motion is missing."""
+    r = guess_result(table1)
+    bad = Solution(r.solution.t, r.solution.x[:, :3], r.solution.Q, r.solution.torque)
+    log = read(write_log(tmp_path / "bad.mcap", table1, replace(r, solution=bad)))
+    assert log.run["log_note"].startswith("motion not recorded:")
+    assert log.topics["/biped/state"].empty and len(log.topics["/solver/iteration"]) == 2
+    assert log.run["status"] == "converged"
