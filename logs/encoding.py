@@ -77,6 +77,23 @@ def schema_text(name: str) -> str:
     return (resources.files("gaitbench.logs") / "schemas" / f"{name}.json").read_text("utf-8")
 
 
-def schema(name: str) -> dict[str, Any]:
-    """The bundled JSON schema ``name`` as a dict."""
-    return json.loads(schema_text(name))
+def _admit_null(node: Any) -> Any:
+    if isinstance(node, dict):
+        out = {k: _admit_null(v) for k, v in node.items()}
+        if out.get("type") == "number":
+            out["type"] = ["number", "null"]
+        return out
+    if isinstance(node, list):
+        return [_admit_null(v) for v in node]
+    return node
+
+
+def schema(name: str, nullable: bool = False) -> dict[str, Any]:
+    """The bundled JSON schema ``name`` as a dict.
+
+    The files say ``"type": "number"`` (Foxglove's schema parser accepts one type name per
+    field, not a list), while messages carry null for non-finite numbers; ``nullable=True``
+    gives the schema to validate messages with: null allowed wherever a number is.
+    """
+    data = json.loads(schema_text(name))
+    return _admit_null(data) if nullable else data

@@ -191,7 +191,8 @@ def test_plain_mcap_reader_sees_topics_metadata_and_statistics(evaluated):
 
 def test_every_message_validates_against_our_schema_copies(evaluated, obstacle):
     _, path = evaluated
-    validators = {t: jsonschema.Draft202012Validator(schema(s)) for t, s in TOPICS.items()}
+    validators = {t: jsonschema.Draft202012Validator(schema(s, nullable=s.startswith("gaitbench")))
+                  for t, s in TOPICS.items()}
     seen = dict.fromkeys(TOPICS, 0)
     scene = tf = None
     with open(path, "rb") as f:
@@ -228,6 +229,38 @@ def test_every_message_validates_against_our_schema_copies(evaluated, obstacle):
             assert axis[1] == pytest.approx(0.0, abs=1e-12)
 
 
+FOXGLOVE_SCALARS = {"boolean", "string", "number", "integer"}
+
+
+def _foxglove_parses(node: dict, where: str):
+    """The rules of Foxglove's JSON-schema reader (studio, mcap-support parseJsonSchema):
+    objects list their properties; each property is a oneOf of numeric consts or has one
+    type name; array items have one type name; nested objects follow the same rules."""
+    assert node.get("type") == "object" and isinstance(node.get("properties"), dict), where
+    for key, prop in node["properties"].items():
+        path = f"{where}.{key}"
+        if "oneOf" in prop:
+            assert all(isinstance(alt.get("const"), int) for alt in prop["oneOf"]), path
+            continue
+        kind = prop.get("type")
+        assert kind in FOXGLOVE_SCALARS | {"object", "array"}, f"{path}: type {kind!r}"
+        if kind == "object":
+            _foxglove_parses(prop, path)
+        elif kind == "array":
+            item = prop.get("items", {})
+            assert item.get("type") in FOXGLOVE_SCALARS | {"object"}, f"{path}[]: {item}"
+            if item["type"] == "object":
+                _foxglove_parses(item, path + "[]")
+
+
+@pytest.mark.parametrize("name", sorted(set(TOPICS.values())))
+def test_every_schema_is_one_foxglove_can_read(name):
+    s = schema(name)
+    jsonschema.Draft202012Validator.check_schema(s)
+    assert s["title"] == name
+    _foxglove_parses(s, name)
+
+
 def test_a_failed_solve_still_leaves_a_complete_readable_file(table1, tmp_path):
     r = SolveResult(scenario="table1", method="guess", success=False, status="error",
                     message="RuntimeError: the NLP could not be built", options={"N": 30})
@@ -254,6 +287,9 @@ def test_non_finite_numbers_are_written_as_null(table1, tmp_path):
         raw = [json.loads(m.data) for _, c, m in reader.iter_messages(topics=["/biped/state"])]
         meta = {m.name: m.metadata for m in reader.iter_metadata()}
     assert raw[4]["q"][0] is None and raw[3]["q"][0] is not None
+    jsonschema.validate(raw[4], schema("gaitbench.BipedState", nullable=True))
+    with pytest.raises(jsonschema.ValidationError):
+        jsonschema.validate(raw[4], schema("gaitbench.BipedState"))
     assert meta["run"]["solve_s"] == "null"
     log = read(path)
     assert math.isnan(log.topics["/biped/state"]["q_1"][4])
