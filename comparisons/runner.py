@@ -156,7 +156,12 @@ def run_suite(args, out_stream: TextIO | None = None, err: TextIO | None = None)
 
     rows = execute(jobs, out, workers=args.jobs, executor=args.executor,
                    scheduler=args.scheduler, on_row=on_row)
-    failed = sum(1 for r in rows if not r.get("success"))
-    print(f"gaitbench run: {len(rows)} run(s), {failed} failed; results in "
-          f"{out / 'results.csv'}", file=out_stream, flush=True)
+    # the exit code speaks for the whole selection, resumed runs included
+    from .results import run_id
+
+    wanted = {run_id(name, lab.label) for _, name in scen for lab in labels}
+    table = read_results(out)
+    failed = int((~table[table["run_id"].isin(wanted)]["success"].fillna(False)).sum())
+    print(f"gaitbench run: {len(rows)} run(s) now, {failed} of {len(wanted)} failed in the "
+          f"selection; results in {out / 'results.csv'}", file=out_stream, flush=True)
     return 1 if failed else 0
