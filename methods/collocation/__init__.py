@@ -1,0 +1,25 @@
+"""Direct collocation (trapezoidal, Hermite-Simpson, LGR) solved by IPOPT through CasADi.
+
+Registered as method "collocation". Formulations: 'hard' (torque box, contact and state
+constraints as hard constraints) and 'paper' (the PMP method's penalised problem).
+"""
+
+from gaitbench.methods.registry import MethodSpec, register
+
+from .continuation import continuation, step_length_walk
+from .method import clear_cache, run, transcription
+from .options import CollocationOptions, CollocationOptionsError
+
+register(
+    MethodSpec(
+        "collocation",
+        CollocationOptions,
+        run,
+        "direct collocation (trapezoidal / Hermite-Simpson / LGR) with IPOPT",
+    )
+)
+
+__all__ = [
+    "CollocationOptions", "CollocationOptionsError", "clear_cache", "continuation", "run",
+    "step_length_walk", "transcription",
+]

@@ -1,0 +1,55 @@
+"""Direct collocation on the paper scenarios."""
+
+import numpy as np
+import pytest
+
+from gaitbench.methods.collocation import CollocationOptions, CollocationOptionsError, run
+from gaitbench.problems import PAPER_SCENARIOS, paper_problem
+
+
+def test_options_name_the_allowed_values():
+    with pytest.raises(CollocationOptionsError, match="hermite-simpson"):
+        CollocationOptions(scheme="simpson")
+
+
+def test_failure_is_a_result_with_ipopt_status():
+    res = run(paper_problem("table1"), CollocationOptions(formulation="paper", N=20, max_iter=2))
+    assert not res.success
+    assert res.status == "Maximum_Iterations_Exceeded"
+    assert len(res.history) == 3
+
+
+def test_paper_formulation_converges_under_mesh_refinement():
+    problem = paper_problem("table1")
+    J = []
+    for N in (50, 100, 200):
+        res = run(problem, CollocationOptions(formulation="paper", N=N))
+        assert res.success, res.status
+        J.append(res.stats["objective"])
+    assert abs(J[2] - J[1]) < abs(J[1] - J[0])
+
+
+def test_warm_restart_from_own_solution_is_immediate():
+    problem = paper_problem("table1")
+    opts = CollocationOptions(formulation="paper", N=50)
+    cold = run(problem, opts)
+    warm = run(problem, opts, cold)
+    assert warm.success and warm.stats["start"] == "warm (primal + dual)"
+    assert warm.stats["iterations"] <= 3
+    assert warm.stats["objective"] == pytest.approx(cold.stats["objective"], rel=1e-8)
+    assert np.allclose(warm.solution.x, cold.solution.x, atol=1e-6)
+
+
+@pytest.mark.xfail(
+    run=False,
+    reason="scenario data: every heel-touch posture x(T) has the swing toe D 10-20 mm below "
+    "the ground (h_D(x_f) > 0), and N_B >= 0 is infeasible for table1 even without it",
+)
+@pytest.mark.parametrize("name", PAPER_SCENARIOS)
+def test_hard_hermite_simpson_meets_every_constraint(name):
+    from gaitbench.methods import solve
+
+    res = solve(paper_problem(name), "collocation", CollocationOptions(N=100))
+    assert res.success, res.status
+    assert res.evaluation.max_violation_mesh <= 1e-6
+    assert res.evaluation.dyn_consistency <= 1e-3
