@@ -83,24 +83,11 @@ def solve_end(model: FullModel, data: EndData, where: str = "") -> EndState:
         raise BoundaryError(
             f"{where}: knee_branch must be one of {KNEE_BRANCHES}, got {data.knee_branch!r}"
         )
-    p = model.params
-    h = model.ankle_height
-    offset = model.heel_x if data.point == "C" else model.toe_x
-    th1 = data.q1
-    th2 = th1 + data.q2
-    th3 = data.alpha
-    hip = np.array(
-        [p.r[0] * math.cos(th1) + p.r[1] * math.cos(th2),
-         h + p.r[0] * math.sin(th1) + p.r[1] * math.sin(th2)]
-    )
-    # Knee-to-point vector in the shin frame (X5 along the shin, Y5 ahead of it).
-    c6, s6 = math.cos(data.q6), math.sin(data.q6)
-    w0 = np.array([p.r[4] + c6 * h - s6 * offset, s6 * h + c6 * offset])
+    hip, w0, d = _swing_leg_geometry(model, data)
     lw = float(np.hypot(*w0))
     delta = math.atan2(w0[1], w0[0])
-    d = np.array([data.x, 0.0]) - hip
     dist = float(np.hypot(*d))
-    r4 = p.r[3]
+    r4 = model.params.r[3]
     margin = r4 + lw - dist
     cos_g = (dist**2 - r4**2 - lw**2) / (2.0 * r4 * lw)
     if not -1.0 <= cos_g <= 1.0:
@@ -112,8 +99,9 @@ def solve_end(model: FullModel, data: EndData, where: str = "") -> EndState:
     gamma = math.acos(cos_g) * (-1.0 if data.knee_branch == "flexed" else 1.0)
     th4 = math.atan2(d[1], d[0]) - math.atan2(lw * math.sin(gamma), r4 + lw * math.cos(gamma))
     th5 = th4 + gamma - delta
+    th3 = data.alpha
     q = np.array(
-        [data.q1, data.q2, th3 - th2, _wrap(th4 - th3, -2 * math.pi), 0.0, data.q6]
+        [data.q1, data.q2, th3 - data.q1 - data.q2, _wrap(th4 - th3, -2 * math.pi), 0.0, data.q6]
     )
     q[4] = _wrap(th5 - th4, -math.pi)
 
@@ -130,6 +118,29 @@ def solve_end(model: FullModel, data: EndData, where: str = "") -> EndState:
     dq = known.copy()
     dq[3:5] = rates
     return EndState(q=q, dq=dq, reach_margin=margin)
+
+
+def _swing_leg_geometry(model: FullModel, data: EndData):
+    """Hip position, knee-to-point vector in the shin frame, hip-to-target vector."""
+    p = model.params
+    h = model.ankle_height
+    offset = model.heel_x if data.point == "C" else model.toe_x
+    th1, th2 = data.q1, data.q1 + data.q2
+    hip = np.array(
+        [p.r[0] * math.cos(th1) + p.r[1] * math.cos(th2),
+         h + p.r[0] * math.sin(th1) + p.r[1] * math.sin(th2)]
+    )
+    # Knee-to-point vector in the shin frame (X5 along the shin, Y5 ahead of it).
+    c6, s6 = math.cos(data.q6), math.sin(data.q6)
+    w0 = np.array([p.r[4] + c6 * h - s6 * offset, s6 * h + c6 * offset])
+    return hip, w0, np.array([data.x, 0.0]) - hip
+
+
+def reach_margin(model: FullModel, data: EndData) -> float:
+    """Longest reach of the swing leg from the hip to the end's foot point minus the distance
+    it must reach (m); negative when the end posture does not exist."""
+    _, w0, d = _swing_leg_geometry(model, data)
+    return float(model.params.r[3] + np.hypot(*w0) - np.hypot(*d))
 
 
 def _point_jacobian(model: FullModel, q: np.ndarray, point: str) -> np.ndarray:

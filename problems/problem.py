@@ -13,24 +13,59 @@ import math
 import casadi as ca
 import numpy as np
 
-from .boundary import EndData, EndState, solve_end
+from scipy.optimize import brentq
+
+from .boundary import EndData, EndState, reach_margin, solve_end
 from .constraints import collision_curve, exact_penalty, joint_bound_rows, obstacle_coefficients
-from .errors import ScenarioError
+from .errors import BoundaryError, ScenarioError
 from .model import BipedModel, full_model
 from .scenario import Scenario
+
+
+def end_data(scenario: Scenario, q1: tuple[float, float]) -> tuple[EndData, EndData]:
+    """The data of eqs. (16)-(21) at toe-off and heel-touch for given stance-ankle angles."""
+    sc = scenario
+    foot_length = full_model().params.foot.length
+    start = EndData(
+        "D", -sc.step_length, q1[0], sc.dq1[0], sc.q2[0], sc.dq2[0], sc.q6[0], sc.dq6[0],
+        sc.alpha, sc.knee[0],
+    )
+    end = EndData(
+        "C", sc.step_length - foot_length, q1[1], sc.dq1[1], sc.q2[1], sc.dq2[1], sc.q6[1],
+        sc.dq6[1], sc.alpha, sc.knee[1],
+    )
+    return start, end
 
 
 def stance_angles(scenario: Scenario) -> tuple[float, float]:
     """q1 at toe-off and heel-touch (rad).
 
-    Unless the scenario gives them, the constant-rate rule of docs/choices.md: the stance
-    shin sweeps symmetrically about the vertical (q1^i + q1^f = pi) through the angle it
-    would cover at the mean of its two end rates, q1^i - q1^f = -(q1'^i + q1'^f) T / 2.
+    Unless the scenario gives them, the rule of docs/choices.md: the stance shin sweeps the
+    angle it would cover at the mean of its two given end rates,
+    q1^i - q1^f = -(q1'^i + q1'^f) T / 2, placed so that the swing leg has the same reach
+    margin at toe-off (hip to toe D) as at heel-touch (hip to heel C).
+
+    Raises:
+        BoundaryError: no placement reaches both ends.
     """
     if scenario.q1 is not None:
         return scenario.q1
+    f = full_model()
     sweep = -0.5 * (scenario.dq1[0] + scenario.dq1[1]) * scenario.duration
-    return (0.5 * (math.pi + sweep), 0.5 * (math.pi - sweep))
+
+    def gap(centre: float) -> float:
+        start, end = end_data(scenario, (centre + sweep / 2, centre - sweep / 2))
+        return reach_margin(f, start) - reach_margin(f, end)
+
+    lo, hi = math.pi / 2 - 0.7, math.pi / 2 + 0.7
+    if gap(lo) * gap(hi) > 0:
+        raise BoundaryError(
+            f"{scenario.source or scenario.name}: no stance-ankle angles q1 balance the swing "
+            "leg's reach at both ends (fields step.length_m, step.dq1_*); give "
+            "joints.q1_initial_deg and joints.q1_final_deg"
+        )
+    centre = brentq(gap, lo, hi, xtol=1e-14)
+    return (centre + sweep / 2, centre - sweep / 2)
 
 
 class Problem:
@@ -56,16 +91,7 @@ class Problem:
         self.n = self.model.n
         self.torque_max = np.array(self.model.torque_max)
         self.xi = np.array([sc.xi[j] for j in sc.active])
-        q1 = stance_angles(sc)
-        foot_length = f.params.foot.length
-        self.start_data = EndData(
-            "D", -sc.step_length, q1[0], sc.dq1[0], sc.q2[0], sc.dq2[0], sc.q6[0], sc.dq6[0],
-            sc.alpha, sc.knee[0],
-        )
-        self.end_data = EndData(
-            "C", sc.step_length - foot_length, q1[1], sc.dq1[1], sc.q2[1], sc.dq2[1], sc.q6[1],
-            sc.dq6[1], sc.alpha, sc.knee[1],
-        )
+        self.start_data, self.end_data = end_data(sc, stance_angles(sc))
         label = sc.source or sc.name
         self.start: EndState = solve_end(f, self.start_data, f"{label}: toe-off (eq. 16)")
         self.end: EndState = solve_end(f, self.end_data, f"{label}: heel-touch (eq. 17)")

@@ -25,9 +25,9 @@ DEFAULT_TORQUE_MAX = 150.0
 """N m at every joint: see docs/choices.md (one limit for all joints keeps nu_i = 1)."""
 DEFAULT_ALPHA_DEG = 90.0
 """Upright trunk at both ends (eq. 19: 'alpha equal or close to pi/2')."""
-DEFAULT_BETA_DEG = -12.0
-"""Locked swing ankle: the angle that maximises the smaller end reach margin of Table I."""
-DEFAULT_BOUNDS_DEG = {5: (-120.0, 15.0)}
+DEFAULT_BETA_DEG = 0.0
+"""Locked swing ankle: neutral, the sole perpendicular to the shin (docs/choices.md)."""
+DEFAULT_BOUNDS_DEG = {5: (-120.0, 20.0)}
 """Joint bounds of eq. (22), 1-based joint -> (min, max) deg; the swing knee only."""
 
 

@@ -35,10 +35,20 @@ def test_end_momenta_are_p_equals_M_qdot(paper):
         np.testing.assert_allclose(x[paper.n :], M @ st.dq[idx], rtol=1e-12, atol=1e-12)
 
 
-def test_constant_rate_rule_for_q1(table1):
-    q1i, q1f = stance_angles(table1.scenario)
-    assert q1i + q1f == pytest.approx(math.pi)
-    assert q1i - q1f == pytest.approx(1.5 * 0.34)
+def test_stance_angle_rule_sweeps_at_the_mean_rate_with_equal_reach(paper):
+    sc = paper.scenario
+    q1i, q1f = stance_angles(sc)
+    assert q1i - q1f == pytest.approx(-0.5 * (sc.dq1[0] + sc.dq1[1]) * sc.duration, abs=1e-12)
+    assert paper.start.reach_margin == pytest.approx(paper.end.reach_margin, abs=1e-9)
+    assert paper.start.reach_margin > 0.01  # at least 1 cm from a straight swing leg
+
+
+def test_end_postures_satisfy_every_state_constraint(paper):
+    """The sole is on or above the ground at both ends, joints within their bounds: a hard
+    formulation is not infeasible from its first or last node."""
+    for x in (paper.x0, paper.xf):
+        h = np.array(paper.state_constraints(x[: paper.n])).ravel()
+        assert h.max() <= 1e-12, dict(zip(paper.h_names, h, strict=True))
 
 
 def test_knee_branches_differ_and_flexed_bends_like_a_human_knee(table1):

@@ -28,7 +28,7 @@ def test_paper_scenarios_carry_the_papers_data(name):
 
 
 def test_locked_joints_of_the_paper_cases():
-    assert paper_scenario("table1").locked == {1: 0.0, 5: math.radians(-12.0)}
+    assert paper_scenario("table1").locked == {1: 0.0, 5: 0.0}
     assert 5 in paper_scenario("table4_swing_ankle").active
     t5 = paper_scenario("table5_flexed_knee")
     assert 1 in t5.active and t5.q2 == (math.radians(10.0), math.radians(1.0))
