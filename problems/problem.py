@@ -12,7 +12,6 @@ import math
 
 import casadi as ca
 import numpy as np
-
 from scipy.optimize import brentq
 
 from .boundary import EndData, EndState, reach_margin, solve_end
