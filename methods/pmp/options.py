@@ -1,0 +1,88 @@
+"""Options of the indirect (PMP shooting) method."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+from gaitbench.methods.registry import MethodError
+
+Guess = Literal["continuation", "costate"]
+
+
+@dataclass(frozen=True)
+class PMPOptions:
+    """How the two-point boundary value problem (40, 35) is solved.
+
+    The right-hand side of (40) is only piecewise smooth (Sat of eq. 39 and max of eq. 32).
+    It is handled by smoothing: Sat and max are replaced by the eps-smooth versions of
+    ``system.smooth_sat``/``system.smooth_max`` and eps is driven along ``smoothing`` to its
+    last value (0 = the exact, non-smooth problem, solved by Newton with the AD
+    generalised Jacobian, each stage seeded by the previous one).
+    """
+
+    guess: Guess = "continuation"
+    """'continuation': the paper's way, from a short step walked to the target data;
+    'costate': the hybrid way, from ``guess.costate`` (and ``guess.solution``) of an earlier
+    result, e.g. the collocation multipliers."""
+    nodes: int = 4
+    """K shooting intervals (1 = single shooting; > 1 = multiple shooting with the
+    state-costate z at K - 1 interior nodes as extra unknowns). The continuation's first
+    problem needs K >= 4 from the neutral guess; the hybrid guess also works with K = 1."""
+    steps: int = 200
+    """Total fixed RK4 steps over [0, T / T-bar] (split evenly over the K intervals); the
+    variational equations are the exact derivatives of these steps (AD)."""
+    tol: float = 1.0e-10
+    """Newton stops when the max-norm of the scaled shooting residual is below this (last
+    smoothing stage)."""
+    stage_tol: float = 1.0e-6
+    """The same for the intermediate stages (eps > 0, and continuation steps)."""
+    max_iter: int = 40
+    """Newton iterations per stage."""
+    min_alpha: float = 1.0 / 256
+    """Smallest line-search step before a stage is declared failed."""
+    smoothing: tuple[float, ...] = (1.0e-3, 1.0e-4, 1.0e-5, 1.0e-6, 0.0)
+    """eps schedule of the smooth Sat / smooth max; the last entry is the problem solved."""
+    continuation_start_m: float = 0.10
+    """Shortest step length tried for the first problem (paper: about ten centimeters); the
+    walk starts at the shortest step >= this whose end postures exist (see ``solver``)."""
+    continuation_r_start: float = 1.0
+    """Penalty multiplier r of eq. (32) of the first problem; the walk raises it
+    geometrically to the scenario's r together with the step length (and obstacle height,
+    raised from 0)."""
+    continuation_ds: float = 0.25
+    """First increment of the walk parameter s in [0, 1]; halved on failure, grown by 1.5
+    after an easy step."""
+    continuation_min_ds: float = 1.0 / 128
+    """Give up the walk when the increment falls below this."""
+    max_continuation_steps: int = 60
+    """Upper bound on continuation problems solved (successes and retries)."""
+    jit: bool = False
+    """Compile the shooting functions with CasADi's JIT (gcc): slower setup, faster solve."""
+    extra: dict[str, Any] = field(default_factory=dict)
+    """Pass-through options for the CasADi Functions (e.g. {'jit_options': {...}})."""
+
+    def __post_init__(self):
+        if self.guess not in ("continuation", "costate"):
+            raise MethodError(
+                f"PMPOptions.guess must be 'continuation' or 'costate', got {self.guess!r}"
+            )
+        if self.nodes < 1 or self.steps < self.nodes:
+            raise MethodError(
+                f"PMPOptions: need 1 <= nodes <= steps, got nodes={self.nodes}, steps={self.steps}"
+            )
+        if self.steps % self.nodes:
+            raise MethodError(
+                f"PMPOptions.steps ({self.steps}) must be a multiple of nodes ({self.nodes})"
+            )
+        if not self.smoothing or any(e < 0 for e in self.smoothing):
+            raise MethodError(
+                f"PMPOptions.smoothing must be a non-empty schedule of eps >= 0, "
+                f"got {self.smoothing!r}"
+            )
+        for name in ("tol", "stage_tol", "min_alpha", "continuation_start_m",
+                     "continuation_r_start", "continuation_ds", "continuation_min_ds"):
+            if getattr(self, name) <= 0:
+                raise MethodError(f"PMPOptions.{name} must be > 0, got {getattr(self, name)}")
+        if self.max_iter < 1 or self.max_continuation_steps < 1:
+            raise MethodError("PMPOptions.max_iter and max_continuation_steps must be >= 1")
