@@ -36,13 +36,20 @@ def end_data(scenario: Scenario, q1: tuple[float, float]) -> tuple[EndData, EndD
     return start, end
 
 
+def hip_x(q1: float, q2: float) -> float:
+    """Horizontal position of the hip O3 for stance-ankle and stance-knee angles (m)."""
+    r = full_model().params.r
+    return r[0] * math.cos(q1) + r[1] * math.cos(q1 + q2)
+
+
 def stance_angles(scenario: Scenario) -> tuple[float, float]:
     """q1 at toe-off and heel-touch (rad).
 
-    Unless the scenario gives them, the rule of docs/choices.md: the stance shin sweeps the
-    angle it would cover at the mean of its two given end rates,
-    q1^i - q1^f = -(q1'^i + q1'^f) T / 2, placed so that the swing leg has the same reach
-    margin at toe-off (hip to toe D) as at heel-touch (hip to heel C).
+    Unless the scenario gives them, the rule of docs/choices.md: the hip travels
+    v-bar T during the swing (the paper chooses the end rates "to respect a given mean value
+    of the hip velocity", eq. 20, and tabulates v-bar), and the travel is placed so that the
+    swing leg has the same reach margin at toe-off (hip to toe D) as at heel-touch (hip to
+    heel C).
 
     Raises:
         BoundaryError: no placement reaches both ends.
@@ -50,21 +57,38 @@ def stance_angles(scenario: Scenario) -> tuple[float, float]:
     if scenario.q1 is not None:
         return scenario.q1
     f = full_model()
-    sweep = -0.5 * (scenario.dq1[0] + scenario.dq1[1]) * scenario.duration
+    travel = scenario.hip_speed * scenario.duration
+    label = scenario.source or scenario.name
+
+    def q1_at(x: float, q2: float) -> float:
+        # hip_x decreases monotonically in q1 on (0, pi) for the stance knee angles we allow
+        lo, hi = 0.2, math.pi - 0.2
+        if not hip_x(hi, q2) < x < hip_x(lo, q2):
+            raise BoundaryError(
+                f"{label}: the hip cannot be at x = {x:.3f} m (field step.mean_speed_kmh)"
+            )
+        return brentq(lambda q: hip_x(q, q2) - x, lo, hi, xtol=1e-15)
+
+    def angles(centre: float) -> tuple[float, float]:
+        return (q1_at(centre - travel / 2, scenario.q2[0]),
+                q1_at(centre + travel / 2, scenario.q2[1]))
 
     def gap(centre: float) -> float:
-        start, end = end_data(scenario, (centre + sweep / 2, centre - sweep / 2))
+        start, end = end_data(scenario, angles(centre))
         return reach_margin(f, start) - reach_margin(f, end)
 
-    lo, hi = math.pi / 2 - 0.7, math.pi / 2 + 0.7
-    if gap(lo) * gap(hi) > 0:
+    lo, hi = -0.4, 0.4
+    try:
+        signs = gap(lo) * gap(hi)
+    except BoundaryError:
+        signs = 1.0
+    if signs > 0:
         raise BoundaryError(
-            f"{scenario.source or scenario.name}: no stance-ankle angles q1 balance the swing "
-            "leg's reach at both ends (fields step.length_m, step.dq1_*); give "
+            f"{label}: no stance-ankle angles q1 reach both ends of the step with the hip "
+            f"travelling {travel:.3f} m (fields step.length_m, step.mean_speed_kmh); give "
             "joints.q1_initial_deg and joints.q1_final_deg"
         )
-    centre = brentq(gap, lo, hi, xtol=1e-14)
-    return (centre + sweep / 2, centre - sweep / 2)
+    return angles(brentq(gap, lo, hi, xtol=1e-14))
 
 
 class Problem:

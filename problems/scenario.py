@@ -84,8 +84,11 @@ class Scenario:
     """Stance-ankle rate at toe-off and heel-touch (rad/s), eq. (20)."""
     active: tuple[int, ...]
     """Active joints, 0-based (joint i of the paper is i - 1)."""
+    hip_speed: float = math.nan
+    """Mean horizontal hip speed over the swing, v-bar (m/s): fixes the hip travel v-bar T
+    from which q1 at both ends follows (docs/choices.md). Required unless q1 is given."""
     q1: tuple[float, float] | None = None
-    """Stance-ankle angle at both ends (rad); None: the constant-rate rule of docs/choices."""
+    """Stance-ankle angle at both ends (rad); None: the hip-travel rule of docs/choices.md."""
     q2: tuple[float, float] = (0.0, 0.0)
     """Stance-knee angle at both ends (rad)."""
     dq2: tuple[float, float] = (0.0, 0.0)
@@ -252,6 +255,9 @@ def parse_scenario(data: dict[str, Any], source: str = "<dict>") -> Scenario:
     L = step.number("length_m", required=True, positive=True)
     T = step.number("duration_s", required=True, positive=True)
     dq1 = (step.number("dq1_initial", required=True), step.number("dq1_final", required=True))
+    speed = step.optional_number("mean_speed_kmh")
+    if speed is not None and speed <= 0:
+        raise ScenarioError(f"{_where(source, 'step.mean_speed_kmh')} must be > 0, got {speed}")
     step.check_unknown()
 
     jt = top.table("joints")
@@ -296,6 +302,11 @@ def parse_scenario(data: dict[str, Any], source: str = "<dict>") -> Scenario:
             "(then the constant-rate rule of docs/choices.md applies)"
         )
     q1 = None if q1i is None else (math.radians(q1i), math.radians(q1f))
+    if q1 is None and speed is None:
+        raise ScenarioError(
+            f"{source}: missing required field 'step.mean_speed_kmh' (the mean hip speed that "
+            "fixes q1 at both ends), or give joints.q1_initial_deg and joints.q1_final_deg"
+        )
     knee = (
         jt.string("toe_off_knee", "counter", ("flexed", "counter")),
         jt.string("heel_touch_knee", "flexed", ("flexed", "counter")),
@@ -360,7 +371,8 @@ def parse_scenario(data: dict[str, Any], source: str = "<dict>") -> Scenario:
     top.check_unknown()
 
     return Scenario(
-        name=name, title=title, step_length=L, duration=T, dq1=dq1, active=active, q1=q1,
+        name=name, title=title, step_length=L, duration=T, dq1=dq1, active=active,
+        hip_speed=math.nan if speed is None else speed / 3.6, q1=q1,
         q2=q2, dq2=dq2, q6=q6, dq6=dq6, alpha=alpha, knee=knee, torque_max=tmax, xi=xi,
         bounds=bounds, clearance_points=tuple(pts_raw), obstacle_height=obstacle_height,
         obstacle_peak=obstacle_peak, penalty=penalty, paper=paper, source=source, notes=notes,

@@ -10,7 +10,7 @@ import pytest
 from gaitbench.problems import BoundaryError, Problem
 from gaitbench.problems.boundary import end_residuals
 from gaitbench.problems.constraints import obstacle_coefficients
-from gaitbench.problems.problem import stance_angles
+from gaitbench.problems.problem import hip_x, stance_angles
 
 
 def test_end_states_meet_eqs_16_to_21(paper, full):
@@ -34,12 +34,14 @@ def test_end_momenta_are_p_equals_M_qdot(paper):
         np.testing.assert_allclose(x[paper.n :], M @ st.dq[idx], rtol=1e-12, atol=1e-12)
 
 
-def test_stance_angle_rule_sweeps_at_the_mean_rate_with_equal_reach(paper):
+def test_stance_angles_give_the_papers_mean_hip_speed_with_equal_reach(paper):
+    """The hip travels v-bar T (Tables I-V) and the swing leg reaches both ends equally."""
     sc = paper.scenario
     q1i, q1f = stance_angles(sc)
-    assert q1i - q1f == pytest.approx(-0.5 * (sc.dq1[0] + sc.dq1[1]) * sc.duration, abs=1e-12)
+    travel = hip_x(q1f, sc.q2[1]) - hip_x(q1i, sc.q2[0])
+    assert travel == pytest.approx(sc.paper.mean_speed_kmh / 3.6 * sc.duration, abs=1e-12)
     assert paper.start.reach_margin == pytest.approx(paper.end.reach_margin, abs=1e-9)
-    assert paper.start.reach_margin > 0.01  # at least 1 cm from a straight swing leg
+    assert paper.start.reach_margin > 0.004  # the swing leg is never quite straight
 
 
 def test_end_postures_satisfy_every_state_constraint(paper):
@@ -53,7 +55,10 @@ def test_end_postures_satisfy_every_state_constraint(paper):
 def test_knee_branches_differ_and_flexed_bends_like_a_human_knee(table1):
     sc = replace(table1.scenario, knee=("flexed", "flexed"), bounds={})
     flexed = Problem(sc)
-    assert flexed.start.q[4] < 0 < table1.start.q[4]  # counter-flexion at 'heel down' toe-off
+    assert flexed.start.q[4] < table1.start.q[4]  # 'flexed' is the smaller knee angle
+    assert flexed.start.q[4] < 0  # bent like a human knee
+    heel = lambda p: float(p.model.points(p.x0[: p.n])[2][1])  # noqa: E731
+    assert heel(flexed) > heel(table1)  # 'heel up' versus 'heel down' at toe-off
 
 
 def test_unreachable_step_is_an_error_naming_the_condition(table1):

@@ -49,6 +49,7 @@ length_m = 0.5
 duration_s = 0.34
 dq1_initial = -1.5
 dq1_final = -1.5
+mean_speed_kmh = 3.5
 """
 
 
@@ -63,6 +64,8 @@ def test_a_minimal_user_scenario_gets_the_documented_defaults(tmp_path):
         (BASE.replace("duration_s = 0.34", "duration_s = -0.34"), r"step\.duration_s.*> 0"),
         (BASE.replace("length_m = 0.5", "length_m = nan"), r"step\.length_m.*finite"),
         (BASE.replace("dq1_final = -1.5", ""), r"missing required field 'step\.dq1_final'"),
+        (BASE.replace("mean_speed_kmh = 3.5", ""), r"missing required field 'step\.mean_speed"),
+        (BASE.replace("mean_speed_kmh = 3.5", "mean_speed_kmh = 0"), r"mean_speed_kmh.*> 0"),
         (BASE.replace("[step]", "[stepp]"), r"missing table \[step\]"),
         (BASE.replace("length_m = 0.5", 'length_m = "long"'), r"step\.length_m.*number"),
         (BASE + "\n[joints]\nactive = [1, 3, 4]\n", r"joints\.active"),
