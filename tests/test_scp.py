@@ -104,9 +104,11 @@ def test_trust_region_rule(rho, accept, factor):
 
 def test_rejected_step_is_not_taken():
     """On the pendulum swing-up from rest with a large trust region, the first linearisation
-    (sin theta ~ theta) is poor: rejected steps leave the reference and shrink the radius."""
+    (sin theta ~ theta) is poor: its full step earns well under half the predicted decrease,
+    so with rho0 = 0.2 it is rejected; rejected steps leave the reference and shrink the
+    radius."""
     mesh = Mesh(_pendulum(), 20)
-    opt = SCPOptions(N=20, trust_radius=4.0, trust_max=8.0, max_iter=40)
+    opt = SCPOptions(N=20, trust_radius=4.0, trust_max=8.0, max_iter=40, rho0=0.2)
     out = scvx(Subproblem(mesh), np.zeros((21, 2)), np.zeros((21, 1)), opt)
     hist = out.history
     rejected = [i for i, h in enumerate(hist[:-1]) if not h["accepted"]]
@@ -120,15 +122,17 @@ def test_rejected_step_is_not_taken():
     assert np.abs(mesh.defects(out.X, out.U)).max() <= opt.feas_tol
 
 
-def test_double_integrator_reaches_the_known_optimum():
+@pytest.mark.parametrize("solver", ["CLARABEL", "OSQP"])
+def test_double_integrator_reaches_the_known_optimum(solver):
     """SCP returns the exact optimum of the transcribed problem (KKT solve), and that
     optimum tends to the analytic J* = 12, u* = 6 - 12 t as the mesh is refined."""
     ocp = _double_integrator()
     errors = []
     for N in (10, 20):
         mesh = Mesh(ocp, N)
-        opt = SCPOptions(N=N, trust_radius=4.0, trust_max=64.0,
-                         osqp={"eps_abs": 1e-7, "eps_rel": 1e-7, "max_iter": 200000})
+        opt = SCPOptions(N=N, trust_radius=4.0, trust_max=64.0, solver=solver,
+                         osqp={"eps_abs": 1e-7, "eps_rel": 1e-7, "max_iter": 200000},
+                         feas_tol=1e-6)
         out = scvx(Subproblem(mesh), np.zeros((N + 1, 2)), np.zeros((N + 1, 1)), opt)
         assert out.converged, out.message
         U_kkt, J_kkt = _discrete_optimum(mesh)

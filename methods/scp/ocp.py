@@ -91,14 +91,6 @@ class Mesh:
         self._lin = lin.map(self.K)
         self._f = ocp.f.map(self.K)
         self._g = ocp.g.map(self.K) if ocp.g is not None else None
-        # Rows of g that depend on the state only are data at the fixed end nodes, not
-        # decisions (e.g. a scenario whose end posture touches or dips below the ground):
-        # they are not imposed there.
-        self.g_mask = np.ones((self.K, ocp.ng))
-        if ocp.g is not None:
-            on_u = {i for i, _ in self.entries(3)}
-            state_only = [i for i in range(ocp.ng) if i not in on_u]
-            self.g_mask[0, state_only] = self.g_mask[-1, state_only] = 0.0
 
     def entries(self, which: int) -> list[tuple[int, int]]:
         """(row, col) of the nonzeros of Jacobian ``which``: 0 df/dx, 1 df/du, 2 dg/dx,
@@ -122,7 +114,7 @@ class Mesh:
         return X[1:] - X[:-1] - 0.5 * self.h * (F[1:] + F[:-1])
 
     def constraints(self, X: np.ndarray, U: np.ndarray) -> np.ndarray:
-        """g at the nodes (K, ng) (imposed where ``g_mask`` is 1)."""
+        """g at the nodes (K, ng), imposed at every node, the two end nodes included."""
         if self._g is None:
             return np.zeros((self.K, 0))
         return np.array(self._g(X.T, U.T)).T
@@ -132,8 +124,14 @@ class Mesh:
         return float(self.weights @ (0.5 * (U**2) @ self.ocp.R))
 
 
-def biped_ocp(problem: Problem) -> ConvexifiableOCP:
-    """The ``hard`` formulation of a scenario in scaled units (see module docstring)."""
+def biped_ocp(problem: Problem, contact: bool = True) -> ConvexifiableOCP:
+    """The ``hard`` formulation of a scenario in scaled units (see module docstring).
+
+    Args:
+        problem: the scenario.
+        contact: impose N_A, N_B >= 0; False drops those two rows (a diagnostic relaxation,
+            no longer the collocation ``hard`` problem).
+    """
     m = problem.model
     n = problem.n
     sc = m.scaling
@@ -143,10 +141,11 @@ def biped_ocp(problem: Problem) -> ConvexifiableOCP:
     Q = u * ca.DM(problem.torque_max)
     NA, NB, _ = m.contact_state(x_si, Q)
     weight = m.params.total_mass * m.params.gravity
-    g = ca.vertcat(-NA / weight, -NB / weight, problem.state_constraints(xs[:n]))
+    contact_rows = [-NA / weight, -NB / weight] if contact else []
+    g = ca.vertcat(*contact_rows, problem.state_constraints(xs[:n]))
     nu = np.array(sc.nu)
     return ConvexifiableOCP(
-        name=problem.name,
+        name=problem.name if contact else f"{problem.name} (no contact rows)",
         f=m.rhs_scaled,
         g=ca.Function("hard_constraints", [xs, u], [g], ["xs", "u"], ["g"]),
         R=problem.xi * nu**2,

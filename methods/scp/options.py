@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Literal, get_args
+
+QPSolver = Literal["OSQP", "CLARABEL"]
 
 
 def _default_osqp() -> dict[str, Any]:
@@ -20,7 +22,7 @@ class SCPOptions:
 
     N: int = 50
     """Mesh intervals (N + 1 uniform nodes, trapezoidal defects)."""
-    max_iter: int = 60
+    max_iter: int = 200
     """Largest number of SCP iterations (convex subproblems solved)."""
     trust_radius: float = 0.5
     """Initial trust radius eta_0 (infinity norm of the step in scaled units)."""
@@ -38,21 +40,37 @@ class SCPOptions:
     """Accepted steps with rho < rho1 shrink the trust region."""
     rho2: float = 0.7
     """Accepted steps with rho >= rho2 grow it."""
-    penalty_weight: float = 1.0e3
-    """lambda of the exact L1 penalty on virtual control and constraint buffers."""
+    penalty_weight: float = 10.0
+    """lambda of the exact L1 penalty on virtual control and constraint buffers. It must
+    exceed the multipliers (O(0.1-1) here: the cost is O(0.1)); larger values make the
+    penalised cost so curved that accepted steps stay tiny (1e3: eta ~ 6e-5 on table1)."""
+    penalty_growth: float = 10.0
+    """lambda <- lambda * penalty_growth at a stationary point that is not feasible."""
+    penalty_max: float = 1.0e4
+    """Largest lambda; stationary and infeasible there is reported as 'infeasible'."""
     prox_weight: float = 0.0
     """mu of an optional proximal term mu/2 |z - z_r|^2 in the subproblem (helps OSQP;
     it vanishes at a stationary point, so the converged trajectory is unchanged)."""
-    step_tol: float = 1e-4
+    step_tol: float = 1e-6
     """Converged when an accepted step's infinity norm is below this ..."""
-    feas_tol: float = 1e-4
+    feas_tol: float = 1e-7
     """... and the nonlinear defects and constraint violations are below this."""
     decrease_tol: float = 1e-7
     """... or when the predicted decrease is below decrease_tol (1 + |J|) at a feasible point."""
+    solver: QPSolver = "CLARABEL"
+    """The QP solver behind cvxpy: 'CLARABEL' (interior point, ~15 iterations per
+    subproblem, accurate to 1e-8) or 'OSQP' (ADMM, warm-started; 1e4-1e5 iterations per
+    subproblem here and only ~1e-5 accurate, which caps the SCP's own accuracy)."""
     osqp: dict[str, Any] = field(default_factory=_default_osqp)
     """Settings passed to OSQP through cvxpy (eps_abs, eps_rel, max_iter, polishing, ...)."""
+    clarabel: dict[str, Any] = field(default_factory=dict)
+    """Settings passed to Clarabel through cvxpy (tol_gap_abs, tol_feas, max_iter, ...)."""
 
     def __post_init__(self):
+        if self.solver not in get_args(QPSolver):
+            raise ValueError(
+                f"SCPOptions.solver = {self.solver!r}; allowed: {get_args(QPSolver)}"
+            )
         if self.N < 2:
             raise ValueError(f"SCPOptions.N must be >= 2, got {self.N}")
         if self.max_iter < 1:
@@ -69,6 +87,9 @@ class SCPOptions:
                 f"SCPOptions needs 0 <= rho0 < rho1 <= rho2 < 1, got "
                 f"{self.rho0}, {self.rho1}, {self.rho2}"
             )
+        if self.penalty_growth <= 1 or self.penalty_max < self.penalty_weight:
+            raise ValueError("SCPOptions needs penalty_growth > 1 and "
+                             "penalty_max >= penalty_weight")
         if self.prox_weight < 0:
             raise ValueError("SCPOptions.prox_weight must be >= 0")
         for name in ("penalty_weight", "step_tol", "feas_tol", "decrease_tol"):

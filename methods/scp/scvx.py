@@ -15,7 +15,15 @@ accept, eta /= shrink; rho1 <= rho < rho2: accept, eta kept; rho >= rho2: accept
 eta *= grow (clipped to trust_max).
 Convergence: z_r feasible (max |d| and max g+ <= feas_tol) and either the predicted
 decrease dL <= decrease_tol (1 + |J|) or an accepted step with |z* - z_r|_inf <= step_tol.
-Failures (success False): max_iter, eta < trust_min, or a subproblem OSQP cannot solve.
+Penalty update: when that stationarity test is met at an infeasible z_r, lambda may be
+below the multipliers (the penalty is not yet exact): lambda *= penalty_growth, up to
+penalty_max, and the iteration goes on from z_r.
+Local infeasibility (success False, status 'infeasible'): the stationarity test is met at
+lambda = penalty_max but z_r is not feasible: the virtual control cannot be driven to zero
+(for lambda above the multipliers this is a stationary point of the constraint violation,
+what IPOPT reports as Infeasible_Problem_Detected).
+Other failures (success False): max_iter, eta < trust_min, or a subproblem the QP solver
+cannot solve.
 """
 
 from __future__ import annotations
@@ -41,7 +49,7 @@ class SCvxOutcome:
     converged: bool
     """The convergence test of the module docstring was met."""
     status: str
-    """'converged', 'max_iter', 'trust_region_collapsed' or 'qp_failed'."""
+    """'converged', 'infeasible', 'max_iter', 'trust_region_collapsed' or 'qp_failed'."""
     message: str
     """Detail on a failure."""
     stats: dict = field(default_factory=dict)
@@ -49,7 +57,7 @@ class SCvxOutcome:
     objective, infeasibility."""
     history: list = field(default_factory=list)
     """One dict per iteration: iter, cost, J_ref, J_new, predicted, virtual_control,
-    trust_radius, ratio, accepted, step, qp_iterations, qp_status."""
+    trust_radius, penalty_weight, ratio, accepted, step, qp_iterations, qp_status."""
 
 
 def trust_update(rho: float, eta: float, opt: SCPOptions) -> tuple[bool, float]:
@@ -66,10 +74,20 @@ def trust_update(rho: float, eta: float, opt: SCPOptions) -> tuple[bool, float]:
 def infeasibility(mesh: Mesh, X: np.ndarray, U: np.ndarray) -> tuple[float, float]:
     """(sum, max) of |defects| and constraint violations g+ of a trajectory."""
     d = np.abs(mesh.defects(X, U))
-    g = mesh.g_mask * np.maximum(mesh.constraints(X, U), 0.0)
+    g = np.maximum(mesh.constraints(X, U), 0.0)
     total = float(d.sum() + g.sum())
     worst = float(max(d.max(initial=0.0), g.max(initial=0.0)))
     return total, worst
+
+
+def _stationary(worst: float, opt: SCPOptions, why: str) -> tuple[str, str]:
+    """Status and message at a stationary point with max violation ``worst``."""
+    if worst <= opt.feas_tol:
+        return "converged", why
+    return "infeasible", (
+        f"{why} with max defect/constraint violation {worst:.3g} > feas_tol "
+        f"{opt.feas_tol:g}: the constraints appear locally infeasible"
+    )
 
 
 def scvx(
@@ -90,7 +108,8 @@ def scvx(
         t0 = time.perf_counter()
         sub.set_reference(X, U, eta, lam, opt.prox_weight)
         lin_s += time.perf_counter() - t0
-        qp = sub.solve(opt.osqp)
+        settings = opt.osqp if opt.solver == "OSQP" else opt.clarabel
+        qp = sub.solve(settings, opt.solver)
         qp_iters += qp.iterations
         osqp_s += qp.osqp_s
         qp_wall += qp.wall_s
@@ -109,17 +128,26 @@ def scvx(
         history.append({
             "iter": it, "cost": mesh.cost(qp.U if accept else U), "J_ref": J, "J_new": J_new,
             "predicted": qp.predicted, "virtual_control": float(sub.linear_violation()),
-            "trust_radius": eta, "ratio": rho, "accepted": accept, "step": step,
+            "trust_radius": eta, "penalty_weight": lam, "ratio": rho,
+            "accepted": accept, "step": step,
             "qp_iterations": qp.iterations, "qp_status": qp.status,
         })
-        if small and worst <= opt.feas_tol:
-            status, message = "converged", "predicted decrease below tolerance"
-            break
+        why = ""
+        if small:
+            why = "predicted decrease below tolerance"
         if accept:
             X, U, J, worst = qp.X, qp.U, J_new, worst_new
-            if step <= opt.step_tol and worst <= opt.feas_tol:
-                status, message = "converged", "step below tolerance"
+            if step <= opt.step_tol:
+                why = "step below tolerance"
+        if why:
+            status, message = _stationary(worst, opt, why)
+            if status == "converged" or lam >= opt.penalty_max:
                 break
+            # Stationary but infeasible: lambda may be below the multipliers, so the
+            # penalty is not yet exact. Raise it and carry on from the same reference.
+            lam = min(lam * opt.penalty_growth, opt.penalty_max)
+            J = mesh.cost(U) + lam * infeasibility(mesh, X, U)[0]
+            status, message = "max_iter", f"no convergence in {opt.max_iter} SCP iterations"
         eta = eta_new
         if eta < opt.trust_min:
             status, message = "trust_region_collapsed", f"trust radius {eta:.3g} < trust_min"
@@ -134,6 +162,7 @@ def scvx(
         "linearise_s": lin_s,
         "objective": mesh.cost(U),
         "penalised_objective": J,
+        "penalty_weight": lam,
         "infeasibility": worst,
     }
     return SCvxOutcome(X, U, status == "converged", status, message, stats, history)

@@ -5,8 +5,7 @@ g ~ e_k + G_k x + H_k u (the affine parts c, e absorb f(Xr,Ur) - A Xr - B Ur), s
 
     min   sum_k w_k 1/2 u_k' R u_k + lambda (sum |V| + sum S) + mu/2 |(X, U) - (Xr, Ur)|^2
     s.t.  x_{k+1} - x_k - h/2 (flin_k + flin_{k+1}) = V_k     k = 0..N-1  (virtual control)
-          glin_k <= S_k,  S_k >= 0                           k = 0..N    (virtual buffers;
-          state-only rows are not penalised at the fixed end nodes, see Mesh.g_mask)
+          glin_k <= S_k,  S_k >= 0                           k = 0..N    (virtual buffers)
           |u_k| <= u_max,  x_0 = x^i,  x_N = x^f
           |X - Xr| <= eta,  |U - Ur| <= eta                  (infinity-norm trust region)
 
@@ -40,9 +39,9 @@ class QPOutcome:
     predicted: float
     """Penalised cost of the linearised problem at the solution, L(z*)."""
     iterations: int
-    """OSQP iterations."""
+    """QP solver iterations (ADMM for OSQP, interior-point for Clarabel)."""
     osqp_s: float
-    """OSQP setup + solve time (s)."""
+    """QP solver setup + solve time (s) (OSQP or Clarabel)."""
     compile_s: float
     """cvxpy canonicalisation (first solve) or parameter refresh (re-solves) time (s)."""
     wall_s: float
@@ -105,7 +104,7 @@ class Subproblem:
             gcols = _affine(self.e, [self.G, self.H], ent[2:], [self.X, self.U], ng)
             self.glin = cp.vstack(gcols).T
             cons.append(self.glin <= self.S)
-            violation = violation + cp.sum(cp.multiply(mesh.g_mask, self.S))
+            violation = violation + cp.sum(self.S)
         prox = cp.sum_squares(self.dX) + cp.sum_squares(self.dU)
         self.problem = cp.Problem(
             cp.Minimize(self.cost + self.lam * violation + 0.5 * self.mu * prox), cons
@@ -139,15 +138,16 @@ class Subproblem:
         """sum |V| + sum max(0, glin) at the current variable values."""
         total = float(np.abs(self.defect.value).sum())
         if self.glin is not None:
-            total += float((self.mesh.g_mask * np.maximum(self.glin.value, 0.0)).sum())
+            total += float(np.maximum(self.glin.value, 0.0).sum())
         return total
 
-    def solve(self, osqp: dict) -> QPOutcome:
-        """Solve with OSQP (warm-started from the previous solution)."""
+    def solve(self, settings: dict, solver: str = "OSQP") -> QPOutcome:
+        """Solve with ``solver`` ('OSQP' warm-started from the previous solution, or
+        'CLARABEL') and its ``settings``."""
         t0 = time.perf_counter()
         _force_bounds_update(self.problem)
         try:
-            self.problem.solve(solver=cp.OSQP, warm_start=True, **osqp)
+            self.problem.solve(solver=solver, warm_start=True, **settings)
         except cp.error.SolverError as exc:
             return QPOutcome(f"solver_error: {exc}", None, None, np.inf, 0, 0.0, 0.0,
                              time.perf_counter() - t0)
