@@ -142,3 +142,21 @@ def test_double_integrator_reaches_the_known_optimum(solver):
         t = np.linspace(0.0, 1.0, N + 1)
         assert np.abs(U_kkt - (6 - 12 * t)).max() < 6 * mesh.h
     assert errors[1] < 0.6 * errors[0]
+
+
+def test_table1_converges_to_the_ipopt_optimum_of_the_same_mesh():
+    """Hard Table I on 20 intervals: SCP converges with every constraint imposed at every
+    node, the evaluator finds no mesh violation, and the cost is IPOPT's on the same NLP
+    from the same start (the issue asks for 1 %)."""
+    from gaitbench.methods import solve
+    from gaitbench.methods.scp.reference import ipopt_reference
+
+    problem = paper_problem("table1")
+    N = 20
+    res = solve(problem, "scp", SCPOptions(N=N))
+    assert res.success, res.message
+    assert res.evaluation.max_violation_mesh < 1e-6
+    X0, U0, _ = starting_point(problem, N, None)
+    ref = ipopt_reference(subproblem(problem, N).mesh, X0, U0)
+    assert ref.success, ref.status
+    assert res.stats["objective"] == pytest.approx(ref.cost, rel=1e-2)
