@@ -44,6 +44,7 @@ class FullModel:
     Functions (all SX, inputs named as listed):
         points(q) -> O (2x6: O1..O6), G (2x6: G1..G6), C, D, M (swing heel, toe, sole middle)
         foot_jacobian(q) -> J_C, J_D, J_M (2x6 each: d(point)/dq)
+        velocities(q, dq) -> vO, vG, vC, vD, vM (velocities of the same points)
         mass_matrix(q) -> M (6x6), potential(q) -> V, kinetic(q, dq) -> T,
         lagrangian(q, dq) -> L = T - V (eq. 2)
         bias(q, dq) -> h = dM/dt dq - dT/dq + dV/dq, so that Q = M ddq + h (eq. 4)
@@ -83,6 +84,14 @@ class FullModel:
         )
         O = ca.horzcat(*joints)
         G = ca.horzcat(*coms)
+        self.velocities = ca.Function(
+            "velocities",
+            [q, dq],
+            [ca.jtimes(O, q, dq), ca.jtimes(G, q, dq), ca.jtimes(heel, q, dq),
+             ca.jtimes(toe, q, dq), ca.jtimes(mid, q, dq)],
+            ["q", "dq"],
+            ["vO", "vG", "vC", "vD", "vM"],
+        )
         self.points = ca.Function(
             "points", [q], [O, G, heel, toe, mid], ["q"], ["O", "G", "C", "D", "M"]
         )

@@ -102,6 +102,8 @@ class Problem:
         penalty: Function qa -> r/2 sum zeta h+^2 (integrand of eq. 32, per unit tau)
         lagrangian_scaled: Function u -> 1/2 sum xi nu^2 u^2 (eq. 31, per unit tau)
         stage_cost: Function Q -> the same per unit t, for torques in N m
+        torque_box: Function Q -> (Q - Q_max, -Q - Q_max) <= 0 (eq. 26, N m)
+        contact_constraints: Function (qa, dqa, ddqa, Q) -> (-N_A, -N_B) <= 0 (eq. 29, N)
         torque_max: (n,) limits of the active joints
     """
 
@@ -187,6 +189,16 @@ class Problem:
         Q = ca.SX.sym("Q", n)
         LQ = self.lagrangian_scaled(Q / ca.DM(self.torque_max)) / m.scaling.time
         self.stage_cost = ca.Function("stage_cost", [Q], [LQ], ["Q"], ["L"])
+        Qmax = ca.DM(self.torque_max)
+        self.torque_box = ca.Function(
+            "torque_box", [Q], [ca.vertcat(Q - Qmax, -Q - Qmax)], ["Q"], ["g"]
+        )
+        dqa, ddqa = ca.SX.sym("dqa", n), ca.SX.sym("ddqa", n)
+        NA, NB, _ = m.contact(qa, dqa, ddqa, Q)
+        self.contact_constraints = ca.Function(
+            "contact_constraints", [qa, dqa, ddqa, Q], [ca.vertcat(-NA, -NB)],
+            ["qa", "dqa", "ddqa", "Q"], ["g"],
+        )
 
     @property
     def duration(self) -> float:

@@ -154,3 +154,12 @@ def test_momenta_are_the_lagrangian_gradient_and_H_is_T_plus_V(full, model4):
     H = float(model4.hamiltonian(x))
     T, V = float(full.kinetic(q, dq)), float(full.potential(q))
     assert H == pytest.approx(T + V, rel=1e-12)
+
+
+def test_point_velocities_are_time_derivatives_of_the_positions(full):
+    q = np.array([1.8, 0.1, -0.2, -3.6, 0.1, -0.2])
+    dq = np.array([0.3, -0.1, -0.5, 1.0, 0.2, 0.4])
+    eps = 1e-6
+    plus, minus = full.points(q + eps * dq), full.points(q - eps * dq)
+    for v, a, b in zip(full.velocities(q, dq), plus, minus, strict=True):
+        np.testing.assert_allclose(np.array(v), (np.array(a) - np.array(b)) / (2 * eps), atol=1e-8)
