@@ -74,7 +74,7 @@ def _add_run(sub) -> None:
         "\n\nexamples:\n  gaitbench run\n  gaitbench run smoke --out /tmp/smoke\n"
         "  gaitbench run table1 my_step.toml --methods collocation-hard-hs:N=50,pmp\n"
         "  gaitbench run paper --jobs 2\n"
-        "  gaitbench run paper --executor dask --scheduler tcp://10.0.0.5:8786\n",
+        "  gaitbench run paper --executor dask --scheduler tcp://127.0.0.1:8786\n",
     )
     p.add_argument("targets", nargs="*", metavar="SUITE|SCENARIO",
                    help="one suite name, or paper scenario names / TOML files (default: paper)")

@@ -1,8 +1,10 @@
 """One unit of work: a scenario and the method labels run together in one worker.
 
 A label that takes another label's result as its guess (PMP from collocation-paper) runs in
-the same job, after it. Jobs are plain picklable data so local processes and Dask workers
-can run them; ``run_job`` returns the results rows and writes the MCAP logs itself.
+the same job, after it; when that guess run has already finished in the results directory,
+its result is read back from its MCAP log instead of being solved again (``guess``). Jobs
+are plain picklable data so local processes and Dask workers can run them; ``run_job``
+returns the results rows and writes the MCAP logs itself.
 """
 
 from __future__ import annotations
@@ -32,11 +34,13 @@ class Job:
     """Labels whose runs become rows (the others only provide a guess)."""
     out: str
     """Results directory; logs go to out/logs/<run_id>.mcap."""
+    guess_logs: tuple[tuple[str, str], ...] = ()
+    """(label, log path) of finished guess runs read back instead of solved again."""
 
 
 def plan_jobs(
     scenarios: list[tuple[str, str]], labels: list[MethodLabel], out: str,
-    done: set[str], lookup: dict[str, MethodLabel],
+    done: set[str], lookup: dict[str, MethodLabel], logs: dict[str, str] | None = None,
 ) -> list[Job]:
     """Jobs for scenarios x labels, leaving out finished runs (run ids in ``done``).
 
@@ -46,7 +50,10 @@ def plan_jobs(
         out: results directory.
         done: run ids already in the results table.
         lookup: every label by name, to resolve ``guess_from`` outside the selection.
+        logs: run id -> log path of finished runs; a finished guess run with a log is read
+            back from it rather than solved again.
     """
+    logs = logs or {}
     groups: dict[str, list[MethodLabel]] = {}
     for lab in labels:
         chain = [lab]
@@ -65,8 +72,25 @@ def plan_jobs(
             if not record:
                 continue
             last = max(i for i, g in enumerate(group) if g.label in record)
-            jobs.append(Job(ref, name, tuple(group[: last + 1]), record, out))
+            needed = _needed(group[: last + 1], record)
+            reuse = {g.label: logs[run_id(name, g.label)] for g in group
+                     if g.label in needed and g.label not in record
+                     and run_id(name, g.label) in done and run_id(name, g.label) in logs}
+            run = tuple(g for g in group[: last + 1]
+                        if g.label in needed and g.label not in reuse)
+            jobs.append(Job(ref, name, run, record, out, tuple(reuse.items())))
     return jobs
+
+
+def _needed(group: list[MethodLabel], record: tuple[str, ...]) -> set[str]:
+    """Labels of ``group`` that the recorded ones are or take their guesses from."""
+    by = {g.label: g for g in group}
+    need: set[str] = set()
+    for label in record:
+        while label and label not in need:
+            need.add(label)
+            label = by[label].guess_from if label in by else None
+    return need
 
 
 def _problem(ref: str):
@@ -89,6 +113,16 @@ def _write_log(path: Path, problem, result) -> tuple[str, str]:
         return "", f"log failed: {type(exc).__name__}: {exc}"
 
 
+def _read_back(path: Path, problem):
+    """A finished guess run from its log; None (cold start) if it cannot be read."""
+    from .guess import result_from_log
+
+    try:
+        return result_from_log(path, problem)
+    except Exception:  # a damaged guess log means a cold start, not a lost run
+        return None
+
+
 def run_job(job: Job) -> list[dict[str, Any]]:
     """Run a job's labels in order; return one results row per recorded label.
 
@@ -108,6 +142,8 @@ def run_job(job: Job) -> list[dict[str, Any]]:
                 for lab in job.labels if lab.label in job.record]
     paper = problem.scenario.paper
     results: dict[str, Any] = {}
+    for label, path in job.guess_logs:
+        results[label] = _read_back(Path(job.out) / path, problem)
     rows = []
     for lab in job.labels:
         guess = results.get(lab.guess_from) if lab.guess_from else None

@@ -9,11 +9,12 @@ from __future__ import annotations
 
 import math
 import sys
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TextIO
 
 from .errors import UsageError
+from .executors import check, stream
 from .jobs import Job, plan_jobs, run_job
 from .results import read_results, upsert, write_results
 from .specs import SPECS, MethodLabel, split_labels
@@ -43,6 +44,23 @@ def _labels(methods: str | None, defaults: tuple[str, ...], err: TextIO) -> list
         out.append(lab)
     if not out:
         raise UsageError("no method to run")
+    return _with_guesses(out, err)
+
+
+def _with_guesses(labels: list[MethodLabel], err: TextIO) -> list[MethodLabel]:
+    """``labels`` with the labels they take their guesses from put before them: a guess run
+    is solved anyway, so it is recorded as a row of its own (and resumed like any other)."""
+    out: list[MethodLabel] = []
+    for lab in labels:
+        chain = [lab]
+        while chain[-1].guess_from:
+            chain.append(SPECS[chain[-1].guess_from])
+        for item in reversed(chain):
+            if item.label not in {o.label for o in out}:
+                if item is not lab and item not in labels:
+                    print(f"gaitbench: note: {lab.label!r} takes its guess from "
+                          f"{item.label!r}; added to the selection", file=err)
+                out.append(item)
     return out
 
 
@@ -59,48 +77,6 @@ def status_line(done: int, total: int, row: dict[str, Any]) -> str:
             f"viol={f('max_violation', '.1e')} t={f('total_s', '.1f')} s{tail}")
 
 
-def _local(jobs: list[Job], workers: int) -> Iterator[list[dict[str, Any]]]:
-    if workers <= 1:
-        for job in jobs:
-            yield run_job(job)
-        return
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-
-    # fork: workers inherit the imported model and registered methods (no re-import cost)
-    ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else None
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
-    try:
-        futures = [pool.submit(run_job, job) for job in jobs]
-        for fut in as_completed(futures):
-            yield fut.result()
-    finally:
-        pool.shutdown(wait=False, cancel_futures=True)
-
-
-def _dask(jobs: list[Job], scheduler: str | None, workers: int) -> Iterator[list[dict]]:
-    try:
-        from distributed import Client, LocalCluster, as_completed
-    except ImportError:
-        raise UsageError("--executor dask needs dask[distributed]: pip install "
-                         "'gaitbench[dask]'") from None
-    cluster = None
-    if scheduler:
-        client = Client(scheduler, timeout="20s")
-    else:
-        cluster = LocalCluster(n_workers=max(workers, 1), threads_per_worker=1,
-                               host="127.0.0.1", dashboard_address=None)
-        client = Client(cluster)
-    try:
-        futures = [client.submit(run_job, job, pure=False) for job in jobs]
-        for fut in as_completed(futures):
-            yield fut.result()
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
-
-
 def execute(
     jobs: list[Job], out: Path, *, workers: int = 1, executor: str = "local",
     scheduler: str | None = None, on_row: Callable[[dict[str, Any]], None] | None = None,
@@ -112,8 +88,8 @@ def execute(
     """
     df = read_results(out)
     rows: list[dict[str, Any]] = []
-    stream = _dask(jobs, scheduler, workers) if executor == "dask" else _local(jobs, workers)
-    for job_rows in stream:
+    for job_rows in stream(run_job, jobs, workers=workers, executor=executor,
+                           scheduler=scheduler):
         df = upsert(df, job_rows)
         write_results(out, df)
         for row in job_rows:
@@ -129,10 +105,7 @@ def run_suite(args, out_stream: TextIO | None = None, err: TextIO | None = None)
     err = err or sys.stderr
     from .suites import select
 
-    if args.jobs < 1:
-        raise UsageError(f"--jobs must be >= 1, got {args.jobs}")
-    if args.scheduler and args.executor != "dask":
-        raise UsageError("--scheduler needs --executor dask")
+    check(args.jobs, args.executor, args.scheduler)
     sel = select(args.targets)
     labels = _labels(args.methods, sel.methods, err)
     out = Path(args.out or Path("runs") / sel.name)
@@ -140,8 +113,12 @@ def run_suite(args, out_stream: TextIO | None = None, err: TextIO | None = None)
     df = read_results(out)
     finished = df if args.retry_failed is False else df[df["success"].fillna(False)]
     done = set(finished["run_id"].dropna())
+    logs = {r: lg for r, lg in zip(finished["run_id"], finished["log"], strict=True)
+            if isinstance(r, str) and isinstance(lg, str) and lg
+            and (out / lg).is_file()}
     scen = [(ref, sc.name) for ref, sc in sel.scenarios]
-    jobs = plan_jobs(scen, labels, str(out), done, SPECS | {lab.label: lab for lab in labels})
+    jobs = plan_jobs(scen, labels, str(out), done, SPECS | {lab.label: lab for lab in labels},
+                     logs)
     total = sum(len(j.record) for j in jobs)
     skipped = len(scen) * len(labels) - total
     print(f"gaitbench run: {sel.name}: {len(scen)} scenario(s) x {len(labels)} method(s), "

@@ -46,8 +46,12 @@ class MethodLabel:
 SPECS: dict[str, MethodLabel] = {
     s.label: s
     for s in (
-        MethodLabel("pmp", "pmp", {}, "collocation-paper",
-                    "PMP shooting (paper section 4), hybrid guess from collocation-paper"),
+        MethodLabel("pmp", "pmp", {"guess": "costate"}, "collocation-paper",
+                    "PMP shooting (paper section 4) from collocation-paper's states and "
+                    "multipliers (hybrid guess)"),
+        MethodLabel("pmp-continuation", "pmp", {"guess": "continuation"},
+                    description="PMP shooting from the paper's short-step continuation "
+                    "(section 5), no guess"),
         MethodLabel("collocation-paper", "collocation",
                     {"formulation": "paper", "scheme": "hermite-simpson"},
                     description="collocation of the paper's penalised problem (eq. 32), HS"),

@@ -25,14 +25,15 @@ class Suite:
     """Method labels (see specs.SPECS), optionally with overrides."""
 
 
-PAPER_METHODS = ("collocation-paper", "pmp", "collocation-hard-trap", "collocation-hard-hs",
-                 "scp")
+PAPER_METHODS = ("collocation-paper", "pmp", "pmp-continuation", "collocation-hard-trap",
+                 "collocation-hard-hs", "scp")
 """The paper suite's methods; collocation-paper first, it is PMP's hybrid guess."""
 
 SUITES: dict[str, Suite] = {
     s.name: s
     for s in (
-        Suite("paper", "the six paper scenarios x PMP, collocation (paper, hard trap/HS), SCP",
+        Suite("paper", "the six paper scenarios x PMP (hybrid, continuation), collocation "
+              "(paper, hard trap/HS), SCP",
               PAPER_SCENARIOS, PAPER_METHODS),
         Suite("smoke", "table1 x collocation-hard-hs with N=20: a fast check of the chain",
               ("table1",), ("collocation-hard-hs:N=20",)),

@@ -17,11 +17,14 @@ import pytest
 from gaitbench.comparisons import specs
 from gaitbench.comparisons.cli import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_USAGE, main
 from gaitbench.comparisons.results import COLUMNS, read_results
+from gaitbench.logs import read
 from gaitbench.methods import registry
-from gaitbench.problems import Solution, SolveResult, get_scenario
+from gaitbench.problems import Solution, SolveResult, get_scenario, paper_problem
 
 CALLS: list[tuple[str, str, str | None]] = []
 """(scenario, method, scenario of the guess) per call of a fake method in this process."""
+GUESSES: list[SolveResult] = []
+"""The guesses fake methods received (when not None)."""
 
 
 @dataclass(frozen=True)
@@ -38,6 +41,8 @@ def _guess(problem, options, guess):
     if problem.name == options.interrupt_on:
         raise KeyboardInterrupt
     CALLS.append((problem.name, "fake-guess", guess.scenario if guess else None))
+    if guess is not None:
+        GUESSES.append(guess)
     x, Q = problem.initial_guess(options.N)
     t = np.linspace(0.0, problem.duration, options.N)
     sol = Solution(t, x, Q, lambda s: np.array([np.interp(s, t, q) for q in Q.T]))
@@ -119,12 +124,38 @@ def test_resume_after_an_interrupted_run(fake, tmp_path, monkeypatch, capsys):
     assert "0 to run, 2 already finished" in capsys.readouterr().out
 
 
-def test_the_chained_method_gets_its_guess_from_its_label_first(fake, tmp_path):
+def test_the_chained_method_gets_its_guess_from_its_label_first(fake, tmp_path, capsys):
     out = tmp_path / "r"
     assert main(["run", "table1", "--methods", "fake-chained", "--out", str(out)]) == 0
-    # fake runs first (unrecorded) and is the guess of fake-chained
+    # fake runs first and is the guess of fake-chained; it was solved, so it is a row too
     assert CALLS == [("table1", "fake-guess", None), ("table1", "fake-guess", "table1")]
-    assert list(read_results(out)["run_id"]) == ["table1__fake-chained"]
+    assert sorted(read_results(out)["run_id"]) == ["table1__fake", "table1__fake-chained"]
+    assert "takes its guess from 'fake'; added" in capsys.readouterr().err
+
+
+def test_a_finished_guess_run_is_read_back_from_its_log_not_solved_again(fake, tmp_path):
+    out = tmp_path / "r"
+    assert main(["run", "table1", "--methods", "fake", "--out", str(out)]) == 0
+    log = read(out / read_results(out).set_index("run_id").loc["table1__fake", "log"])
+    CALLS.clear()
+    GUESSES.clear()
+    assert main(["run", "table1", "--methods", "fake,fake-chained", "--out", str(out)]) == 0
+    assert CALLS == [("table1", "fake-guess", "table1")]  # only fake-chained was solved
+    (guess,) = GUESSES
+    assert "read back from table1__fake.mcap" in guess.message
+    # the guess is the logged motion: x = (q_a, p_a), Q = tau_a of the logged topics
+    active = list(paper_problem("table1").model.active)
+    state, torque = log.topics["/biped/state"], log.topics["/biped/torque"]
+    np.testing.assert_array_equal(guess.solution.t, state["t"])
+    np.testing.assert_array_equal(guess.solution.x[:, : len(active)],
+                                  state[[f"q_{j + 1}" for j in active]])
+    np.testing.assert_array_equal(guess.solution.x[:, len(active):],
+                                  state[[f"p_{j + 1}" for j in active]])
+    np.testing.assert_array_equal(guess.solution.Q, torque[[f"tau_{j + 1}" for j in active]])
+    # the logged fine grid starts and ends on fake's first and last nodes: p_a = (M q')_a
+    x_fake = paper_problem("table1").initial_guess(11)[0]
+    np.testing.assert_allclose(guess.solution.x[[0, -1]], x_fake[[0, -1]], rtol=1e-9,
+                               atol=1e-9)
 
 
 def test_two_jobs_give_the_same_rows_as_one(fake, tmp_path):

@@ -1,0 +1,90 @@
+"""Where work items run: in this process, in local worker processes, or on a Dask cluster.
+
+``stream(fn, items, ...)`` yields ``fn(item)`` for every item as each finishes (in
+completion order when parallel). ``fn`` and the items must be picklable (a module-level
+function and plain data) so that processes and Dask workers can receive them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator, Sequence
+from typing import Any, Literal
+
+from .errors import UsageError
+
+Executor = Literal["local", "dask"]
+
+
+def check(workers: int, executor: str, scheduler: str | None) -> None:
+    """Validate the --jobs / --executor / --scheduler combination.
+
+    Raises:
+        UsageError: workers < 1, an unknown executor, or a scheduler without Dask.
+    """
+    if workers < 1:
+        raise UsageError(f"--jobs must be >= 1, got {workers}")
+    if executor not in ("local", "dask"):
+        raise UsageError(f"--executor must be 'local' or 'dask', got {executor!r}")
+    if scheduler and executor != "dask":
+        raise UsageError("--scheduler needs --executor dask")
+
+
+def _local(fn: Callable, items: Sequence, workers: int) -> Iterator[Any]:
+    if workers <= 1:
+        for item in items:
+            yield fn(item)
+        return
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    # fork: workers inherit the imported model and registered methods (no re-import cost)
+    ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else None
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+    try:
+        futures = [pool.submit(fn, item) for item in items]
+        for fut in as_completed(futures):
+            yield fut.result()
+    finally:
+        pool.shutdown(wait=False, cancel_futures=True)
+
+
+def _dask(fn: Callable, items: Sequence, scheduler: str | None, workers: int) -> Iterator[Any]:
+    try:
+        from distributed import Client, LocalCluster, as_completed
+    except ImportError:
+        raise UsageError("--executor dask needs dask[distributed]: pip install "
+                         "'gaitbench[dask]'") from None
+    cluster = None
+    if scheduler:
+        client = Client(scheduler, timeout="20s")
+    else:
+        cluster = LocalCluster(n_workers=max(workers, 1), threads_per_worker=1,
+                               host="127.0.0.1", dashboard_address=None)
+        client = Client(cluster)
+    try:
+        futures = [client.submit(fn, item, pure=False) for item in items]
+        for fut in as_completed(futures):
+            yield fut.result()
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def stream(fn: Callable, items: Sequence, *, workers: int = 1, executor: Executor = "local",
+           scheduler: str | None = None) -> Iterator[Any]:
+    """``fn(item)`` for each item as it finishes.
+
+    Args:
+        fn: module-level function of one item.
+        items: the work items.
+        workers: local processes (``local``) or local-cluster workers (``dask`` without a
+            scheduler); 1 runs in this process.
+        executor: 'local' or 'dask'.
+        scheduler: address of a running Dask scheduler (e.g. tcp://127.0.0.1:8786); None
+            starts a local cluster on loopback.
+    """
+    check(workers, executor, scheduler)
+    if executor == "dask":
+        return _dask(fn, items, scheduler, workers)
+    return _local(fn, items, workers)
