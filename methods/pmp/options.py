@@ -8,6 +8,7 @@ from typing import Any, Literal
 from gaitbench.methods.registry import MethodError
 
 Guess = Literal["continuation", "costate"]
+Globalization = Literal["levenberg-marquardt", "line-search"]
 
 
 @dataclass(frozen=True)
@@ -39,8 +40,12 @@ class PMPOptions:
     """The same for the intermediate stages (eps > 0, and continuation steps)."""
     max_iter: int = 40
     """Newton iterations per stage."""
+    globalization: Globalization = "levenberg-marquardt"
+    """How Newton's method is kept from diverging: 'levenberg-marquardt' (trust-region
+    damping, ``shooting.levenberg_marquardt``) or 'line-search' (Armijo backtracking,
+    ``shooting.newton``)."""
     min_alpha: float = 1.0 / 256
-    """Smallest line-search step before a stage is declared failed."""
+    """Smallest line-search step before a stage is declared failed ('line-search')."""
     smoothing: tuple[float, ...] = (1.0e-3, 1.0e-4, 1.0e-5, 1.0e-6, 0.0)
     """eps schedule of the smooth Sat / smooth max; the last entry is the problem solved."""
     continuation_start_m: float = 0.10
@@ -66,6 +71,11 @@ class PMPOptions:
         if self.guess not in ("continuation", "costate"):
             raise MethodError(
                 f"PMPOptions.guess must be 'continuation' or 'costate', got {self.guess!r}"
+            )
+        if self.globalization not in ("levenberg-marquardt", "line-search"):
+            raise MethodError(
+                "PMPOptions.globalization must be 'levenberg-marquardt' or 'line-search', "
+                f"got {self.globalization!r}"
             )
         if self.nodes < 1 or self.steps < self.nodes:
             raise MethodError(

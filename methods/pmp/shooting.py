@@ -11,6 +11,9 @@ scaled units:
 
 where z_end(k) is z integrated over interval k; the Jacobian blocks are the transition
 matrices of the variational equations (``PMPSystem.interval``), never finite differences.
+Two globalisations of Newton's method: Armijo backtracking (``newton``) and
+Levenberg-Marquardt (``levenberg_marquardt``), which copes better with the very
+ill-conditioned Jacobian of a long interval.
 """
 
 from __future__ import annotations
@@ -84,6 +87,59 @@ class ShootingProblem:
                 r[rows] = zend[:n2] - self.xsf
                 J[rows, cols] = Phi[:n2]
         return r, J
+
+
+def levenberg_marquardt(sp: ShootingProblem, y0: np.ndarray, par, tol: float, max_iter: int,
+                        history: list[dict], label: str = "",
+                        max_rejections: int = 16) -> NewtonOutcome:
+    """Levenberg-Marquardt on the square shooting system (a trust-region Newton).
+
+    Each iteration first tries the Newton step J dy = -r whenever the damping mu has fallen
+    to 0; otherwise, and after a rejection, it solves (J'J + mu D) dy = -J'r with
+    Marquardt's scaling D = diag(J'J). A trial is accepted when it decreases ||r||_2; then
+    mu is divided by 10 (and set to 0 below 1e-10, i.e. Newton again), on a rejection it
+    is multiplied by 10 (from 1e-8 at least). The shooting Jacobian of this system is very
+    ill-conditioned, so the usual gentle update (mu / 3) leaves the iteration crawling
+    along the well-determined directions; dropping back to Newton as soon as it is accepted
+    keeps its quadratic rate. ``max_rejections`` rejections in a row end the solve
+    ('line_search').
+
+    History rows as in ``newton``, with 'alpha' the damping mu of the accepted step.
+    """
+    y = np.array(y0, dtype=float)
+    r, J = sp.residual(y, par)
+    if not np.all(np.isfinite(r)):
+        return NewtonOutcome(y, float("inf"), 0, False, "not_finite")
+    mu = 0.0
+    for it in range(max_iter + 1):
+        res = float(np.max(np.abs(r)))
+        if res <= tol:
+            return NewtonOutcome(y, res, it, True, "converged")
+        if it == max_iter:
+            break
+        A, g = J.T @ J, J.T @ r
+        D = np.diag(np.maximum(np.diag(A), 1e-300))
+        cost = float(r @ r)
+        for _ in range(max_rejections):
+            try:
+                dy = np.linalg.solve(J, -r) if mu == 0.0 else np.linalg.solve(A + mu * D, -g)
+            except np.linalg.LinAlgError:
+                mu = max(10 * mu, 1e-8)
+                continue
+            y_try = y + dy
+            r_try, J_try = sp.residual(y_try, par)
+            if np.all(np.isfinite(r_try)) and float(r_try @ r_try) < cost:
+                break
+            mu = max(10 * mu, 1e-8)
+        else:
+            history.append({"stage": label, "eps": float(par[0]), "iter": it, "residual": res,
+                            "step": 0.0, "alpha": 0.0})
+            return NewtonOutcome(y, res, it, False, "line_search")
+        history.append({"stage": label, "eps": float(par[0]), "iter": it, "residual": res,
+                        "step": float(np.max(np.abs(dy))), "alpha": mu})
+        mu = mu / 10 if mu > 1e-10 else 0.0
+        y, r, J = y_try, r_try, J_try
+    return NewtonOutcome(y, float(np.max(np.abs(r))), max_iter, False, "max_iter")
 
 
 def newton(sp: ShootingProblem, y0: np.ndarray, par, tol: float, max_iter: int,

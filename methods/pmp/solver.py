@@ -26,7 +26,7 @@ from gaitbench.problems.problem import Problem
 from gaitbench.problems.result import Costate, Solution, SolveResult
 
 from .options import PMPOptions
-from .shooting import ShootingProblem, newton
+from .shooting import ShootingProblem, levenberg_marquardt, newton
 from .system import PMPSystem, system_key
 
 _SYSTEMS: dict[tuple, PMPSystem] = {}
@@ -88,8 +88,12 @@ def _stages(sp, y, r, options, history, label, schedule):
     out = None
     for i, eps in enumerate(schedule):
         last = i == len(schedule) - 1 and label == "target"
-        out = newton(sp, y, np.array([eps, r]), options.tol if last else options.stage_tol,
-                     options.max_iter, options.min_alpha, history, f"{label} eps={eps:g}")
+        tol = options.tol if last else options.stage_tol
+        par, tag = np.array([eps, r]), f"{label} eps={eps:g}"
+        if options.globalization == "line-search":
+            out = newton(sp, y, par, tol, options.max_iter, options.min_alpha, history, tag)
+        else:
+            out = levenberg_marquardt(sp, y, par, tol, options.max_iter, history, tag)
         its += out.iterations
         if not out.converged:
             return out, its
