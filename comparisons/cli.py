@@ -15,6 +15,9 @@ from .errors import UsageError
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 
+BENCH_SIZES = (25, 50, 100, 200, 400, 1000)
+"""Mesh sizes of ``gaitbench bench`` by default (the issue's list)."""
+
 _EPILOG = """\
 examples:
   gaitbench scenarios                      list the paper scenarios and the paper's values
@@ -147,12 +150,14 @@ def _add_bench(sub) -> None:
         description="Solve one scenario for each mesh size x scheme, from the neutral guess "
         "(cold) and from the solution on the next coarser mesh (warm): a table and a "
         "log-log plot of solve time against N with the fitted exponent.",
-        epilog="examples:\n  gaitbench bench\n"
-        "  gaitbench bench --sizes 25,50,100,200,400,1000 \\\n"
-        "                  --schemes trapezoidal,hermite-simpson,lgr\n",
+        epilog="examples:\n  gaitbench bench                               the issue's sizes "
+        "(slow: N = 1000 takes minutes per solve)\n"
+        "  gaitbench bench --sizes 25,50,100             a quick look\n"
+        "  gaitbench bench --schemes trapezoidal,hermite-simpson,lgr --scenario obstacle\n",
     )
     p.add_argument("--scenario", default="table1", help="scenario name or file (table1)")
-    p.add_argument("--sizes", default="25,50,100", help="comma-separated N (default 25,50,100)")
+    p.add_argument("--sizes", default=",".join(map(str, BENCH_SIZES)),
+                   help=f"comma-separated N (default {','.join(map(str, BENCH_SIZES))})")
     p.add_argument("--schemes", default="trapezoidal,hermite-simpson",
                    help="collocation schemes (default trapezoidal,hermite-simpson)")
     p.add_argument("--formulation", default="hard", help="collocation formulation (hard)")
@@ -172,10 +177,14 @@ def _add_sweep(sub) -> None:
         formatter_class=_formatter,
         description="Solve a grid of step lengths x swing times derived from one scenario, "
         "each run warm-started from a solved neighbour: energy heat map and success map "
-        "(the paper's open question of how the optimum depends on the end conditions).",
+        "(the paper's open question of how the optimum depends on the end conditions). "
+        "With --jobs N the step lengths are cut into N bands solved in parallel; warm "
+        "starts stay inside a band.",
         epilog="examples:\n  gaitbench sweep\n"
         "  gaitbench sweep --lengths 0.4:0.7:7 --durations 0.3:0.45:4 \\\n"
-        "                  --method collocation-hard-hs:N=50\n",
+        "                  --method collocation-hard-hs:N=50\n"
+        "  gaitbench sweep --lengths 0.4:0.7:8 --jobs 2\n"
+        "  gaitbench sweep --executor dask --scheduler tcp://127.0.0.1:8786 --jobs 4\n",
     )
     p.add_argument("--scenario", default="table1", help="base scenario name or file (table1)")
     p.add_argument("--lengths", default="0.45:0.57:3", help="step lengths START:STOP:COUNT (m)")
@@ -183,6 +192,11 @@ def _add_sweep(sub) -> None:
     p.add_argument("--obstacle", type=float, help="obstacle height (m), default: the scenario's")
     p.add_argument("--method", default="collocation-hard-hs:N=40", help="method label")
     p.add_argument("--out", default="runs/sweep", help="output directory (runs/sweep)")
+    p.add_argument("--jobs", type=int, default=1,
+                   help="bands of step lengths solved in parallel (default 1: one serpentine)")
+    p.add_argument("--executor", choices=["local", "dask"], default="local",
+                   help="local processes (default) or a Dask cluster")
+    p.add_argument("--scheduler", help="Dask scheduler address (default: a local cluster)")
     p.set_defaults(func=_cmd_sweep)
 
 

@@ -4,19 +4,28 @@ Each cell is the base scenario with (L, T) replaced. Cells are solved in serpent
 and each starts from an already solved neighbour on the grid (nearest first), so the sweep
 follows the optimum as the end conditions change. A cell whose end state is unreachable or
 whose solve fails is a row with success = False.
+
+In parallel (--jobs N, or a Dask cluster) the step lengths are cut into N contiguous bands,
+one task each; warm starts stay inside a band, so each band's first cell starts cold. With
+one job there is one band: the whole grid is one serpentine.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TextIO
 
 import numpy as np
 import pandas as pd
 
+from gaitbench.problems import Scenario
+
 from .errors import UsageError
+from .executors import check
+from .executors import stream as run_stream
 from .specs import build_options, parse_label
 
 
@@ -37,27 +46,56 @@ def _order(nl: int, nt: int) -> list[tuple[int, int]]:
     return [(i, j if i % 2 == 0 else nt - 1 - j) for i in range(nl) for j in range(nt)]
 
 
-def run_sweep(base, lengths, durations, label_text: str, obstacle: float | None,
-              stream: TextIO) -> pd.DataFrame:
-    """One row per (L, T): success, status, energy_J, max_violation, solve_s, warm_from."""
+@dataclass(frozen=True)
+class Band:
+    """A task of the sweep: some step lengths x every swing time, solved in order."""
+
+    base: Scenario
+    """The scenario whose step length and swing time are replaced."""
+    lengths: tuple[float, ...]
+    """Step lengths of this band (m), in grid order."""
+    durations: tuple[float, ...]
+    """Swing times (s), in grid order."""
+    label: str
+    """Method label (with overrides)."""
+    obstacle: float | None
+    """Obstacle height (m), None for the scenario's."""
+    index: int = 0
+    """Band number (a column of the rows)."""
+
+
+def bands(base: Scenario, lengths, durations, label: str, obstacle: float | None,
+          count: int) -> list[Band]:
+    """The grid cut into ``count`` bands of contiguous step lengths (fewer if there are
+    fewer lengths)."""
+    groups = [g for g in np.array_split(np.asarray(lengths, float), max(count, 1)) if g.size]
+    return [Band(base, tuple(float(v) for v in g), tuple(float(v) for v in durations), label,
+                 obstacle, k) for k, g in enumerate(groups)]
+
+
+def solve_band(band: Band, stream: TextIO | None = None) -> list[dict]:
+    """One row per cell of the band: step_length, duration, band, success, status,
+    energy_J, max_violation, solve_s, warm_from, message."""
     from gaitbench.methods import solve
     from gaitbench.problems import Problem
 
-    label = parse_label(label_text)
+    label = parse_label(band.label)
     options = build_options(label)
+    lengths, durations = band.lengths, band.durations
     solved: dict[tuple[int, int], object] = {}
     rows = []
     for i, j in _order(len(lengths), len(durations)):
-        L, T = float(lengths[i]), float(durations[j])
-        changes = dict(name=f"{base.name}_L{L:.3f}_T{T:.3f}", step_length=L, duration=T)
-        if obstacle is not None:
-            changes["obstacle_height"] = obstacle
+        L, T = lengths[i], durations[j]
+        changes = dict(name=f"{band.base.name}_L{L:.3f}_T{T:.3f}", step_length=L, duration=T)
+        if band.obstacle is not None:
+            changes["obstacle_height"] = band.obstacle
         near = sorted(solved, key=lambda c: abs(c[0] - i) + abs(c[1] - j))
         warm = near[0] if near else None
-        row = dict(step_length=L, duration=T, success=False, status="error", energy_J=math.nan,
-                   max_violation=math.nan, solve_s=math.nan, warm_from="", message="")
+        row = dict(step_length=L, duration=T, band=band.index, success=False, status="error",
+                   energy_J=math.nan, max_violation=math.nan, solve_s=math.nan, warm_from="",
+                   message="")
         try:
-            problem = Problem(dataclasses.replace(base, **changes))
+            problem = Problem(dataclasses.replace(band.base, **changes))
             res = solve(problem, label.method, options, solved.get(warm))
             ev = res.evaluation
             row.update(success=bool(res.success), status=res.status,
@@ -71,9 +109,41 @@ def run_sweep(base, lengths, durations, label_text: str, obstacle: float | None,
         except Exception as exc:  # an unreachable step is a cell, not a crash
             row["message"] = f"{type(exc).__name__}: {exc}".splitlines()[0]
         rows.append(row)
-        print(f"L={L:.3f} T={T:.3f} {'ok' if row['success'] else 'FAIL':<4} "
-              f"E={row['energy_J']:.2f} J {row['status']}", file=stream, flush=True)
-    return pd.DataFrame(rows)
+        if stream is not None:
+            print(cell_line(row), file=stream, flush=True)
+    return rows
+
+
+def cell_line(row: dict) -> str:
+    """One status line per cell."""
+    return (f"L={row['step_length']:.3f} T={row['duration']:.3f} "
+            f"{'ok' if row['success'] else 'FAIL':<4} E={row['energy_J']:.2f} J {row['status']}")
+
+
+def run_sweep(base, lengths, durations, label_text: str, obstacle: float | None,
+              stream: TextIO, *, workers: int = 1, executor: str = "local",
+              scheduler: str | None = None) -> pd.DataFrame:
+    """The sweep's rows (see ``solve_band``), in grid order (length, then duration).
+
+    Args:
+        workers: bands solved in parallel (local processes or local Dask workers).
+        executor: 'local' or 'dask'.
+        scheduler: address of a running Dask scheduler (None: a local cluster).
+    """
+    check(workers, executor, scheduler)
+    tasks = bands(base, lengths, durations, label_text, obstacle, workers)
+    parse_label(label_text)  # a bad label stops here, not in every worker
+    if workers == 1 and executor == "local":
+        rows = [r for band in tasks for r in solve_band(band, stream)]
+    else:
+        rows = []
+        for band_rows in run_stream(solve_band, tasks, workers=workers, executor=executor,
+                                    scheduler=scheduler):
+            for r in band_rows:
+                print(cell_line(r), file=stream, flush=True)
+            rows += band_rows
+    df = pd.DataFrame(rows)
+    return df.sort_values(["step_length", "duration"], kind="stable").reset_index(drop=True)
 
 
 def _map(df: pd.DataFrame, column: str, title: str, cmap: str):
@@ -105,7 +175,8 @@ def sweep_command(args, stream: TextIO) -> int:
     if (lengths <= 0).any() or (durations <= 0).any():
         raise UsageError("--lengths and --durations must be positive")
     base = get_scenario(args.scenario)
-    df = run_sweep(base, lengths, durations, args.method, args.obstacle, stream)
+    df = run_sweep(base, lengths, durations, args.method, args.obstacle, stream,
+                   workers=args.jobs, executor=args.executor, scheduler=args.scheduler)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     df.to_csv(out / "sweep.csv", index=False)

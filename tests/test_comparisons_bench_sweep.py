@@ -86,3 +86,44 @@ def test_sweep_warm_starts_from_neighbours_and_maps_failures(stand_in, tmp_path,
 def test_bad_grid_is_a_usage_error(capsys):
     assert main(["sweep", "--lengths", "0.5:0.6"]) == 2
     assert "START:STOP:COUNT" in capsys.readouterr().err
+
+
+def _sweep(out, *extra):
+    return main(["sweep", "--lengths", "0.45:0.47:2", "--durations", "0.32:0.34:2",
+                 "--method", "stand-in", "--out", str(out), *extra])
+
+
+def _cells(out) -> pd.DataFrame:
+    df = pd.read_csv(out / "sweep.csv", keep_default_na=False, na_values=[""])
+    return df[["step_length", "duration", "success", "status", "energy_J"]]
+
+
+def test_sweep_in_two_bands_solves_the_same_cells_warm_starting_inside_each_band(
+        stand_in, tmp_path, capsys):
+    assert _sweep(tmp_path / "one") == 0
+    assert _sweep(tmp_path / "two", "--jobs", "2") == 0
+    pd.testing.assert_frame_equal(_cells(tmp_path / "one"), _cells(tmp_path / "two"))
+    two = pd.read_csv(tmp_path / "two" / "sweep.csv", keep_default_na=False)
+    # one band per step length: each band's first cell is cold, its second starts from it
+    for L, band in two.groupby("step_length"):
+        assert band["band"].nunique() == 1
+        assert sorted(band["warm_from"]) == ["", f"L{L:.3f}_T0.320"]
+    one = pd.read_csv(tmp_path / "one" / "sweep.csv", keep_default_na=False)
+    assert (one["band"] == 0).all() and (one["warm_from"] == "").sum() == 1
+
+
+def test_sweep_on_a_dask_cluster_on_loopback(stand_in, tmp_path, capsys):
+    distributed = pytest.importorskip("distributed")
+    assert _sweep(tmp_path / "one") == 0
+    with distributed.LocalCluster(n_workers=1, processes=False, threads_per_worker=1,
+                                  host="127.0.0.1", protocol="tcp", dashboard_address=None) as c:
+        assert _sweep(tmp_path / "dask", "--jobs", "2", "--executor", "dask", "--scheduler",
+                      c.scheduler_address) == 0
+    pd.testing.assert_frame_equal(_cells(tmp_path / "one"), _cells(tmp_path / "dask"))
+
+
+def test_bench_defaults_to_the_issues_mesh_sizes():
+    from gaitbench.comparisons.cli import build_parser
+
+    args = build_parser().parse_args(["bench"])
+    assert [int(v) for v in args.sizes.split(",")] == [25, 50, 100, 200, 400, 1000]
