@@ -8,6 +8,7 @@ cost against runtime. Every curve is read from the MCAP logs the results table p
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TextIO
 
@@ -40,7 +41,24 @@ def save(fig, path: Path) -> list[Path]:
     return out
 
 
-def _logs(directory: Path, rows: pd.DataFrame) -> dict[str, object]:
+@dataclass(frozen=True)
+class Run:
+    """One run's log and verdict, as the figures draw it."""
+
+    log: object
+    """The ``RunLog``."""
+    success: bool
+    """The row's success flag (failed runs are drawn dashed)."""
+    status: str
+    """The row's status."""
+
+    @property
+    def style(self) -> dict:
+        """Line style: solid when successful, dashed and lighter when failed."""
+        return {"ls": "-", "alpha": 1.0} if self.success else {"ls": "--", "alpha": 0.6}
+
+
+def _logs(directory: Path, rows: pd.DataFrame) -> dict[str, Run]:
     from gaitbench.logs import read
 
     out = {}
@@ -49,8 +67,13 @@ def _logs(directory: Path, rows: pd.DataFrame) -> dict[str, object]:
             continue
         path = Path(r["log"]) if Path(r["log"]).is_absolute() else directory / r["log"]
         if path.exists():
-            out[r["method"]] = read(path)
+            ok = bool(r["success"]) if not pd.isna(r["success"]) else False
+            out[r["method"]] = Run(read(path), ok, "" if pd.isna(r["status"]) else r["status"])
     return out
+
+
+def _legend(method: str, run: Run) -> str:
+    return method if run.success else f"{method} (failed: {run.status})"
 
 
 def _cols(df: pd.DataFrame, prefix: str) -> list[str]:
@@ -58,19 +81,24 @@ def _cols(df: pd.DataFrame, prefix: str) -> list[str]:
                    .isdigit()), key=lambda c: int(c.rsplit("_", 1)[1]))
 
 
-def stick_diagram(logs: dict, scenario: str):
-    """Postures of the step per method, from /biped/state and the model's points."""
+def stick_diagram(logs: dict[str, Run], scenario: str):
+    """Postures of the step per method, from /biped/state and the model's points; the
+    stance foot (heel A, toe B on the ground) and the obstacle curve's peak are drawn."""
     from gaitbench.problems.model import full_model
 
     plt = _plt()
     model = full_model()
-    fig, axes = plt.subplots(1, len(logs), figsize=(4 * len(logs), 4), squeeze=False,
+    fig, axes = plt.subplots(1, len(logs), figsize=(3.6 * len(logs), 4.2), squeeze=False,
                              sharey=True)
-    for ax, (method, log) in zip(axes[0], logs.items(), strict=True):
-        st = log.topics.get("/biped/state")
+    for ax, (method, run) in zip(axes[0], logs.items(), strict=True):
+        st = run.log.topics.get("/biped/state")
         if st is None or st.empty:
+            ax.set_title(f"{method}\n(no motion logged)", fontsize=9)
             continue
         q = st[_cols(st, "q")].to_numpy()
+        ankle = (0.0, model.ankle_height)
+        ax.fill([model.heel_x, model.toe_x, ankle[0]], [0.0, 0.0, ankle[1]], color="0.8",
+                ec="k", lw=1, zorder=3)
         for k, i in enumerate(np.linspace(0, len(q) - 1, STICK_FRAMES).round().astype(int)):
             O, G, C, D, _ = (np.array(v) for v in model.points(q[i]))
             color = plt.cm.viridis(k / max(STICK_FRAMES - 1, 1))
@@ -81,37 +109,89 @@ def stick_diagram(logs: dict, scenario: str):
                     "-", color=color, lw=1)
         ax.axhline(0.0, color="k", lw=0.8)
         ax.set_aspect("equal")
-        ax.set_title(method, fontsize=9)
+        ev = run.log.metadata.get("evaluation", {})
+        energy = ev.get("energy_J")
+        tail = f"E = {energy:.1f} J" if isinstance(energy, float) else ""
+        if not run.success:
+            tail = f"FAILED: {run.status}" + (f", {tail}" if tail else "")
+        ax.set_title(f"{method}\n{tail}", fontsize=9, color="k" if run.success else "C3")
         ax.set_xlabel("x (m)")
     axes[0, 0].set_ylabel("y (m)")
-    fig.suptitle(f"{scenario}: swing step (toe-off dark to heel-touch light)")
+    fig.suptitle(f"{scenario}: swing step, {STICK_FRAMES} postures from toe-off (dark) to "
+                 "heel-touch (light)")
+    fig.tight_layout(rect=(0, 0, 1, 0.92))
     return fig
 
 
-def _overlay(logs: dict, topic: str, columns: list[str] | None, prefix: str | None,
-             ylabel: str, title: str):
+def _overlay(logs: dict[str, Run], topic: str, panels: list[tuple[str, str]],
+             ylabel: str, title: str, zero: bool = False):
+    """One panel per (column, panel title), every method overlaid.
+
+    The y range follows the successful runs when there are any (a diverged failed run
+    would flatten them); failed runs are dashed and may leave the axes.
+    """
     plt = _plt()
-    frames = {m: log.topics.get(topic) for m, log in logs.items()}
-    frames = {m: f for m, f in frames.items() if f is not None and not f.empty}
-    if not frames:
+    frames = {m: (run, run.log.topics.get(topic)) for m, run in logs.items()}
+    frames = {m: (r, f) for m, (r, f) in frames.items() if f is not None and not f.empty}
+    if not frames or not panels:
         return None
-    names = columns or _cols(next(iter(frames.values())), prefix)
-    cols = min(len(names), 3)
-    rows = -(-len(names) // cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 2.8 * rows), squeeze=False)
-    for ax, name in zip(axes.flat, names, strict=False):
-        for method, f in frames.items():
+    cols = min(len(panels), 3)
+    rows = -(-len(panels) // cols)
+    legend_in = 0.3 + 0.22 * (-(-len(frames) // 3))  # the legend's height below the panels
+    height = 2.8 * rows + 0.5 + legend_in
+    fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, height), squeeze=False)
+    for ax, (name, panel) in zip(axes.flat, panels, strict=False):
+        good = []
+        for method, (run, f) in frames.items():
             if name in f:
-                ax.plot(f["t"], f[name], label=method, lw=1.2)
-        ax.set_title(name, fontsize=9)
+                ax.plot(f["t"], f[name], label=_legend(method, run), lw=1.2,
+                        color=f"C{list(logs).index(method) % 10}",
+                        **run.style)
+                if run.success:
+                    good.append(f[name].to_numpy(dtype=float))
+        if good and len(good) < len(frames):
+            lo = min(np.nanmin(g) for g in good)
+            hi = max(np.nanmax(g) for g in good)
+            if zero:
+                lo, hi = min(lo, 0.0), max(hi, 0.0)
+            pad = 0.1 * (hi - lo) or 1.0
+            ax.set_ylim(lo - pad, hi + pad)
+        if zero:
+            ax.axhline(0.0, color="k", lw=0.6, ls=":")
+        ax.set_title(panel, fontsize=9)
         ax.set_xlabel("t (s)")
         ax.set_ylabel(ylabel)
-    for ax in list(axes.flat)[len(names):]:
+    for ax in list(axes.flat)[len(panels):]:
         ax.set_visible(False)
-    axes.flat[0].legend(fontsize=7)
+    handles, labels = axes.flat[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=min(len(labels), 3), fontsize=8,
+               frameon=False, bbox_to_anchor=(0.5, 0.0))
     fig.suptitle(title)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, legend_in / height, 1, 1))
     return fig
+
+
+def _active(logs: dict[str, Run]) -> list[int]:
+    """Active joints (1-based) of the scenario, from the first log's run record."""
+    run = next(iter(logs.values()))
+    return [int(j) for j in run.log.run.get("active_joints", range(1, 7))]
+
+
+def torque_panels(logs: dict[str, Run]) -> list[tuple[str, str]]:
+    """(tau_j column, title) per joint; locked joints show their holding torque."""
+    active = _active(logs)
+    return [(f"tau_{j}", f"Q{j} (joint {j})" if j in active
+             else f"joint {j}: locked, holding torque") for j in range(1, 7)]
+
+
+def costate_panels(logs: dict[str, Run]) -> list[tuple[str, str]]:
+    """(w_i column, title): w_1..w_n conjugate to the angles q_a, w_n+1..w_2n to the
+    momenta p_a (eq. 37; the control law (39) reads the latter)."""
+    active = _active(logs)
+    n = len(active)
+    return ([(f"w_{i + 1}", f"w_q{j} (angle of joint {j})") for i, j in enumerate(active)]
+            + [(f"w_{n + i + 1}", f"w_p{j} (momentum of joint {j})")
+               for i, j in enumerate(active)])
 
 
 def cost_vs_runtime(df: pd.DataFrame):
@@ -149,12 +229,18 @@ def plot_command(directory: str, out: str | None, stream: TextIO) -> int:
             continue
         figs = {
             "stick": stick_diagram(logs, scenario),
-            "torques": _overlay(logs, "/biped/torque", None, "tau", "Q (N m)",
-                                f"{scenario}: actuating torques"),
-            "contact": _overlay(logs, "/biped/contact", ["N_A", "N_B"], None, "N",
-                                f"{scenario}: stance-foot normal forces"),
-            "costates": _overlay(logs, "/biped/costate", None, "w", "w",
-                                 f"{scenario}: costates / multiplier estimates"),
+            "torques": _overlay(logs, "/biped/torque", torque_panels(logs), "torque (N m)",
+                                f"{scenario}: joint torques against time"),
+            "contact": _overlay(logs, "/biped/contact",
+                                [("N_A", "N_A: heel A of the stance foot"),
+                                 ("N_B", "N_B: toe B of the stance foot")],
+                                "normal force (N)",
+                                f"{scenario}: stance-foot normal forces (eq. 27; N >= 0 is "
+                                "eq. 29)", zero=True),
+            "costates": _overlay(logs, "/biped/costate", costate_panels(logs),
+                                 "w (scaled, eq. 14)",
+                                 f"{scenario}: PMP costates and collocation multiplier "
+                                 "estimates"),
         }
         for name, fig in figs.items():
             if fig is not None:
