@@ -266,6 +266,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("gaitbench: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except BrokenPipeError:  # e.g. `gaitbench report DIR | head`: the reader had enough
+        sys.stdout = None
+        return EXIT_OK
     except (GaitbenchError, FileNotFoundError) as exc:
         msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         print(f"gaitbench: error: {msg}", file=sys.stderr)

@@ -10,7 +10,8 @@ import pandas as pd
 FORMATS = {
     "energy_J": ".1f", "dE_pct": "+.1f", "mean_speed_kmh": ".2f", "single_support_pct": ".0f",
     "max_violation": ".1e", "dyn_consistency": ".1e", "success_pct": ".0f", "energy": ".3f",
-    "setup_s": ".3f", "solve_s": ".3f", "iterations": ".3f", "runs": "d",
+    "setup_s": ".3f", "solve_s": ".3f", "iterations": ".3f", "runs": "d", "total_s": ".1f",
+    "paper": ".1f",
 }
 """Number format per column; other numbers use .4g."""
 
@@ -25,11 +26,13 @@ LATEX_NAMES = {
     "single_support_pct": r"$P$ (\%)", "max_violation": "max viol.",
     "dyn_consistency": "dyn. cons. (m)", "success_pct": r"success (\%)",
     "energy": "energy", "setup_s": "setup", "solve_s": "solve", "iterations": "iter.",
+    "total_s": "time (s)",
 }
 
 
-def cell(value, column: str) -> str:
-    """One value as text ('' for missing, yes/no for booleans)."""
+def cell(value, column: str, default: str = ".4g") -> str:
+    """One value as text ('' for missing, yes/no for booleans); ``default`` formats the
+    numbers of columns without an entry in FORMATS."""
     if value is None or value is pd.NA:
         return ""
     if isinstance(value, bool | np.bool_):
@@ -39,7 +42,7 @@ def cell(value, column: str) -> str:
     if isinstance(value, float | np.floating):
         if math.isnan(value):
             return ""
-        fmt = FORMATS.get(column, ".4g")
+        fmt = FORMATS.get(column, default)
         return str(round(float(value))) if fmt == "d" else format(float(value), fmt)
     return str(value)
 
@@ -61,13 +64,14 @@ def best_rows(df: pd.DataFrame) -> dict[str, set]:
     return out
 
 
-def to_markdown(df: pd.DataFrame) -> str:
-    """A GitHub-flavoured Markdown table (index as the first column)."""
+def to_markdown(df: pd.DataFrame, default: str = ".4g") -> str:
+    """A GitHub-flavoured Markdown table (index as the first column); ``default`` as in
+    ``cell``."""
     head = [df.index.name or ""] + [str(c) for c in df.columns]
     lines = ["| " + " | ".join(head) + " |",
              "|" + "|".join(["---"] + ["---:"] * len(df.columns)) + "|"]
     for idx, row in df.iterrows():
-        cells = [str(idx)] + [cell(row[c], c) for c in df.columns]
+        cells = [str(idx)] + [cell(row[c], c, default) for c in df.columns]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -79,8 +83,10 @@ def _tex(text: str) -> str:
     return text
 
 
-def to_latex(df: pd.DataFrame, caption: str = "", label: str = "") -> str:
-    """A booktabs table; the best value of each column in BEST is bold."""
+def to_latex(df: pd.DataFrame, caption: str = "", label: str = "",
+             default: str = ".4g") -> str:
+    """A booktabs table; the best value of each column in BEST is bold; ``default`` as in
+    ``cell``."""
     best = best_rows(df)
     cols = "l" + "r" * len(df.columns)
     head = [_tex(df.index.name or "")] + [LATEX_NAMES.get(c, _tex(str(c))) for c in df.columns]
@@ -94,7 +100,7 @@ def to_latex(df: pd.DataFrame, caption: str = "", label: str = "") -> str:
     for idx, row in df.iterrows():
         cells = [_tex(str(idx))]
         for c in df.columns:
-            text = _tex(cell(row[c], c))
+            text = _tex(cell(row[c], c, default))
             if text and idx in best.get(c, ()):
                 text = rf"\textbf{{{text}}}"
             cells.append(text)

@@ -8,21 +8,56 @@ from typing import TextIO
 
 import pandas as pd
 
+from gaitbench.problems import PAPER_SCENARIOS, get_scenario
+
 from .errors import UsageError
 from .render import to_latex, to_markdown
 from .results import CSV_NAME, read_results
-from .tables import environment_table, method_comparison, reproduction_table
+from .tables import (
+    common_solved,
+    energy_overview,
+    environment_table,
+    method_comparison,
+    reproduction_table,
+)
+
+NUMBER_FORMAT = {"energies": ".1f"}
+"""Format of the numbers of a table whose columns are methods (not in render.FORMATS)."""
+
+
+def scenario_caption(name: str) -> str:
+    """The paper's table and data of a paper scenario ('' for other scenarios)."""
+    if name not in PAPER_SCENARIOS:
+        return ""
+    sc = get_scenario(name)
+    joints = ",".join(str(j + 1) for j in sc.active)
+    dq1 = f"{sc.dq1[0]:g}" if sc.dq1[0] == sc.dq1[1] else f"{sc.dq1[0]:g} / {sc.dq1[1]:g}"
+    text = (f"paper Table {sc.paper.table} (Figs. {sc.paper.figures}): L = {sc.step_length:g} "
+            f"m, T = {sc.duration:g} s, dq1 = {dq1} rad/s, active joints {joints}")
+    if sc.obstacle_height:
+        text += f", obstacle {sc.obstacle_height:g} m"
+    return text
 
 
 def build_tables(df: pd.DataFrame, date: str) -> list[tuple[str, str, pd.DataFrame]]:
-    """(key, title, table) in report order: environment, one reproduction table per
-    scenario (in the order of the results), the method comparison."""
+    """(key, title, table) in report order: environment, energies per scenario, one
+    reproduction table per scenario (paper scenarios in the paper's order, then the others
+    in the order of the results), the method comparison."""
     tables = [("environment", "Environment", environment_table(df, date))]
-    for scenario in dict.fromkeys(df["scenario"]):
-        tables.append((f"reproduction_{scenario}", f"Reproduction: {scenario}",
+    tables.append(("energies", "Energy E (J) per scenario: the paper's and each method's "
+                   "(blank: the run failed)", energy_overview(df)))
+    present = list(dict.fromkeys(df["scenario"]))
+    order = [s for s in PAPER_SCENARIOS if s in present] + \
+        [s for s in present if s not in PAPER_SCENARIOS]
+    for scenario in order:
+        caption = scenario_caption(scenario)
+        tables.append((f"reproduction_{scenario}",
+                       f"Reproduction: {scenario}" + (f": {caption}" if caption else ""),
                        reproduction_table(df, scenario)))
-    tables.append(("methods", "Method comparison (shifted geometric means, best = 1)",
-                   method_comparison(df)))
+    common = common_solved(df)
+    tables.append(("methods", "Method comparison (shifted geometric means, best = 1; energy "
+                   f"over the {len(common)} scenario(s) solved by every method that solved "
+                   "any)", method_comparison(df)))
     return tables
 
 
@@ -30,10 +65,13 @@ def render(tables: list[tuple[str, str, pd.DataFrame]], fmt: str) -> str:
     """All tables as one Markdown or LaTeX document."""
     parts = []
     for key, title, table in tables:
+        default = NUMBER_FORMAT.get(key, ".4g")
         if fmt == "md":
-            parts.append(f"## {title}\n\n{to_markdown(table)}\n")
+            parts.append(f"## {title}\n\n{to_markdown(table, default)}\n")
         else:
-            parts.append(f"% {title}\n{to_latex(table, caption=title, label=f'tab:{key}')}\n")
+            parts.append(f"% {title}\n"
+                         f"{to_latex(table, caption=title, label=f'tab:{key}', default=default)}"
+                         "\n")
     return "\n".join(parts)
 
 

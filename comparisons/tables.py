@@ -28,7 +28,7 @@ def reproduction_table(df: pd.DataFrame, scenario: str) -> pd.DataFrame:
 
     Rows: 'paper', then each method. Columns: success, energy_J, dE_pct (relative
     difference to the paper's energy, %), mean_speed_kmh, single_support_pct,
-    max_violation.
+    max_violation, total_s (wall time of the run, s).
     """
     rows = df[df["scenario"] == scenario]
     if rows.empty:
@@ -38,14 +38,15 @@ def reproduction_table(df: pd.DataFrame, scenario: str) -> pd.DataFrame:
     out = [{"method": "paper", "success": pd.NA, "energy_J": paper_E, "dE_pct": np.nan,
             "mean_speed_kmh": float(first["paper_mean_speed_kmh"]),
             "single_support_pct": float(first["paper_single_support_pct"]),
-            "max_violation": np.nan}]
+            "max_violation": np.nan, "total_s": np.nan}]
     for _, r in rows.iterrows():
         E = float(r["energy_J"])
         out.append({"method": r["method"], "success": bool(r["success"]), "energy_J": E,
                     "dE_pct": 100.0 * (E - paper_E) / paper_E,
                     "mean_speed_kmh": float(r["mean_speed_kmh"]),
                     "single_support_pct": float(r["single_support_pct"]),
-                    "max_violation": float(r["max_violation"])})
+                    "max_violation": float(r["max_violation"]),
+                    "total_s": float(r["total_s"])})
     table = pd.DataFrame(out).set_index("method")
     table["success"] = table["success"].astype("boolean")
     return table
@@ -55,8 +56,9 @@ def method_comparison(df: pd.DataFrame) -> pd.DataFrame:
     """Per method: runs, success_pct, energy, max_violation, dyn_consistency, setup_s,
     solve_s, iterations.
 
-    energy is the geometric mean over the scenarios every method solved, normalised to the
-    best method; setup_s, solve_s and iterations are shifted geometric means over every
+    energy is the geometric mean over ``common_solved`` (the scenarios solved by every
+    method that solved any), normalised to the best method (NaN for a method that solved
+    none); setup_s, solve_s and iterations are shifted geometric means over every
     scenario (failures at the suite's largest value), normalised to the best;
     max_violation and dyn_consistency are the largest over the method's successful runs.
     """
@@ -66,11 +68,9 @@ def method_comparison(df: pd.DataFrame) -> pd.DataFrame:
     table["runs"] = [int((df["method"] == m).sum()) for m in methods]
     table["success_pct"] = [100.0 * ok[df["method"] == m].mean() for m in methods]
 
-    solved = df[ok].pivot_table(index="scenario", columns="method", values="energy_J",
-                                aggfunc="first")
-    common = solved.reindex(columns=methods).dropna()
-    energy = pd.Series({m: shifted_geometric_mean(common[m], 0.0) if len(common) else np.nan
-                        for m in methods})
+    common = common_solved(df)
+    energy = pd.Series({m: shifted_geometric_mean(common[m], 0.0)
+                        if len(common) and m in common else np.nan for m in methods})
     table["energy"] = energy / energy.min()
     for col in ("max_violation", "dyn_consistency"):
         table[col] = [df.loc[ok & (df["method"] == m), col].max() for m in methods]
@@ -80,6 +80,31 @@ def method_comparison(df: pd.DataFrame) -> pd.DataFrame:
         sgm = pd.Series({m: shifted_geometric_mean(vals[df["method"] == m], shift)
                          for m in methods})
         table[col] = sgm / sgm.min()
+    return table
+
+
+def common_solved(df: pd.DataFrame) -> pd.DataFrame:
+    """Energies (J) of the scenarios (rows) solved by every method (columns) that solved at
+    least one scenario: a method that fails everywhere does not empty the comparison."""
+    ok = df["success"].fillna(False).astype(bool)
+    solved = df[ok].pivot_table(index="scenario", columns="method", values="energy_J",
+                                aggfunc="first")
+    methods = [m for m in dict.fromkeys(df["method"]) if m in solved.columns]
+    return solved.reindex(columns=methods).dropna()
+
+
+def energy_overview(df: pd.DataFrame) -> pd.DataFrame:
+    """Energy E (J) per scenario (rows, in the results' order): the paper's, then each
+    method's where it succeeded (NaN where it failed)."""
+    scenarios = list(dict.fromkeys(df["scenario"]))
+    methods = list(dict.fromkeys(df["method"]))
+    ok = df["success"].fillna(False).astype(bool)
+    table = pd.DataFrame(index=pd.Index(scenarios, name="scenario"))
+    table["paper"] = [float(df.loc[df["scenario"] == s, "paper_energy_J"].iloc[0])
+                      for s in scenarios]
+    for m in methods:
+        vals = df[ok & (df["method"] == m)].set_index("scenario")["energy_J"]
+        table[m] = [float(vals.get(s, np.nan)) for s in scenarios]
     return table
 
 

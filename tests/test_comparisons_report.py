@@ -13,7 +13,8 @@ import pytest
 from gaitbench.comparisons.cli import main
 from gaitbench.comparisons.report import build_tables
 from gaitbench.comparisons.results import frame, read_results, write_results
-from gaitbench.comparisons.tables import method_comparison, reproduction_table
+from gaitbench.comparisons.tables import energy_overview, method_comparison, reproduction_table
+from gaitbench.problems import get_scenario
 
 
 def _row(scenario, method, success, E, setup, solve, it, viol, dyn, paper_E):
@@ -77,7 +78,8 @@ def test_latex_is_booktabs_with_the_best_value_bold(results, tmp_path, capsys):
     write_results(tmp_path, results)
     assert main(["report", str(tmp_path), "--format", "latex"]) == 0
     text = capsys.readouterr().out
-    assert text.count(r"\toprule") == text.count(r"\bottomrule") == 4  # env, 2 scenarios, methods
+    # environment, energies, 2 scenarios, methods
+    assert text.count(r"\toprule") == text.count(r"\bottomrule") == 5
     assert (r"A & 2 & \textbf{100} & 1.014 & \textbf{2.0e-07} & \textbf{2.0e-04} & 1.404 & "
             r"\textbf{1.000} & \textbf{1.000} \\") in text
     assert r"B & yes & 71.0 & \textbf{+0.6}" in text
@@ -98,3 +100,25 @@ def test_results_roundtrip_keeps_the_fixed_types(results, tmp_path):
     pd.testing.assert_frame_equal(back, results)
     assert (tmp_path / "results.parquet").exists()
     assert not list(tmp_path.glob(".results*"))  # no temporary file left behind
+
+
+def test_a_method_that_fails_everywhere_does_not_empty_the_energy_comparison(results):
+    crash = _row("table1", "C", False, float("nan"), 0.1, 0.1, 1, float("nan"),
+                 float("nan"), 70.6)
+    t = method_comparison(frame([*results.to_dict("records"), crash]))
+    assert math.isnan(t.loc["C", "energy"]) and t.loc["C", "success_pct"] == 0.0
+    assert t.loc["B", "energy"] == 1.0 and t.loc["A", "energy"] == pytest.approx(72 / 71)
+
+
+def test_energy_overview_is_the_paper_beside_each_successful_run(results):
+    t = energy_overview(results)
+    assert list(t.columns) == ["paper", "A", "B"]
+    assert t.loc["table1"].tolist() == [70.6, 72.0, 71.0]
+    assert t.loc["table2", "A"] == 120.0 and math.isnan(t.loc["table2", "B"])  # B failed
+
+
+def test_reproduction_titles_carry_the_papers_table_and_data(results):
+    titles = {k: title for k, title, _ in build_tables(results, "today")}
+    sc = get_scenario("table2")
+    assert titles["reproduction_table2"].startswith("Reproduction: table2: paper Table II")
+    assert f"L = {sc.step_length:g} m, T = {sc.duration:g} s" in titles["reproduction_table2"]
