@@ -47,7 +47,9 @@ def compiled(fun: ca.Function, extra: dict | None = None) -> ca.Function:
     with tempfile.TemporaryDirectory() as tmp:
         name = fun.name()
         cfile = Path(tmp) / f"{name}.c"
-        ca.CodeGenerator(f"{name}.c", {"with_header": False}).add(fun).generate(tmp + os.sep)
+        gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+        gen.add(fun)
+        gen.generate(tmp + os.sep)
         code = cfile.read_bytes()
         digest = hashlib.sha256(code + " ".join(flags).encode()).hexdigest()[:16]
         out = cache_dir() / f"{name}_{digest}.so"

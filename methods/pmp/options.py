@@ -26,14 +26,18 @@ class PMPOptions:
     """'continuation': the paper's way, from a short step walked to the target data;
     'costate': the hybrid way, from ``guess.costate`` (and ``guess.solution``) of an earlier
     result, e.g. the collocation multipliers."""
-    nodes: int = 4
+    nodes: int = 10
     """K shooting intervals (1 = single shooting; > 1 = multiple shooting with the
-    state-costate z at K - 1 interior nodes as extra unknowns). The continuation's first
-    problem needs K >= 4 from the neutral guess; the hybrid guess also works with K = 1."""
+    state-costate z at K - 1 interior nodes as extra unknowns). With the hybrid guess every
+    node starts from the collocation states and costates; K = 10 suffices for the n = 4
+    scenarios, the n = 5 ones (swing ankle, flexed knee) need K = 40 (shorter intervals
+    keep the round-off of the transition matrices below the 1e-9 tolerance)."""
     steps: int = 200
     """Total fixed RK4 steps over [0, T / T-bar] (split evenly over the K intervals); the
-    variational equations are the exact derivatives of these steps (AD)."""
-    tol: float = 1.0e-10
+    variational equations are the exact derivatives of these steps (AD). 200 for the n = 4
+    scenarios; 400 for the n = 5 ones, where 200 steps do not resolve the entry and exit of
+    the stiff penalty (r = 1e5) well enough for Newton to converge."""
+    tol: float = 1.0e-9
     """Newton stops when the max-norm of the scaled shooting residual is below this (last
     smoothing stage)."""
     stage_tol: float = 1.0e-6
@@ -46,8 +50,12 @@ class PMPOptions:
     ``shooting.newton``)."""
     min_alpha: float = 1.0 / 256
     """Smallest line-search step before a stage is declared failed ('line-search')."""
-    smoothing: tuple[float, ...] = (1.0e-3, 1.0e-4, 1.0e-5, 1.0e-6, 0.0)
-    """eps schedule of the smooth Sat / smooth max; the last entry is the problem solved."""
+    smoothing: tuple[float, ...] = (0.0,)
+    """eps schedule of the smooth Sat / smooth max; the last entry is the problem solved.
+    Default: no smoothing, Newton on the exact piecewise-smooth system with the AD
+    (generalised) Jacobian. Smoothing is harmful here: the constraint violations that the
+    penalty of r = 1e5 leaves are ~1e-4 m, so an eps of 1e-3 changes the problem, and the
+    eps = 0 problem converges in 2-4 iterations from the hybrid guess."""
     continuation_start_m: float = 0.10
     """Shortest step length tried for the first problem (paper: about ten centimeters); the
     walk starts at the shortest step >= this whose end postures exist (see ``solver``)."""

@@ -1,8 +1,10 @@
 """The PMP method: guesses, continuation, and the result (paper sections 4.2 and 5).
 
-Continuation (guess='continuation'). The paper starts from a ~10 cm step. In this model a
-step that short has no end posture (the swing leg cannot reach its heel-touch point, or the
-toe-off knee leaves its bounds: ``Problem`` raises), so the walk starts at the shortest
+Continuation (guess='continuation'). The paper starts from a ~10 cm step. Intermediate
+steps keep the scenario's ratio P = hip travel / step length (hip speed scaled with L), so
+that the end-posture rule of ``Problem`` applies along the way. Even so a step shorter than
+about 0.2 m has no end posture (no q1 gives equal reach at 0.10 m; the toe-off posture
+leaves the joint bounds at 0.15 m: ``Problem`` raises), so the walk starts at the shortest
 step length >= ``continuation_start_m``, scanned down from the target in 1 cm steps, for
 which the end postures exist. That first problem is solved with the penalty multiplier
 r = ``continuation_r_start`` and no obstacle, by multiple shooting from the neutral guess
@@ -101,12 +103,18 @@ def _stages(sp, y, r, options, history, label, schedule):
     return out, its
 
 
+def _short_step(target, L: float, **changes):
+    """The target scenario with step length L and the hip travel scaled with it (the ratio
+    P = hip travel / L kept, so that the end postures exist on the way)."""
+    return dataclasses.replace(target, step_length=L,
+                               hip_speed=target.hip_speed * L / target.step_length, **changes)
+
+
 def _scenario_at(target, L0, r0, s):
     pen = target.penalty
     r = math.exp(math.log(r0) + s * (math.log(pen.r) - math.log(r0)))
-    return dataclasses.replace(
-        target,
-        step_length=L0 + s * (target.step_length - L0),
+    return _short_step(
+        target, L0 + s * (target.step_length - L0),
         obstacle_height=s * target.obstacle_height,
         penalty=dataclasses.replace(pen, r=r),
     )
@@ -118,7 +126,7 @@ def _start_length(target, start_m: float) -> float:
     k = 1
     while L - 0.01 * k >= start_m - 1e-12:
         try:
-            Problem(dataclasses.replace(target, step_length=L - 0.01 * k, obstacle_height=0.0))
+            Problem(_short_step(target, L - 0.01 * k, obstacle_height=0.0))
         except GaitbenchError:
             break
         best = L - 0.01 * k

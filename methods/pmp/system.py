@@ -29,7 +29,7 @@ import numpy as np
 
 from gaitbench.problems.problem import Problem
 
-from .compiled import compiled
+from .compiled import CompileError, compiled
 
 _TINY = 1.0e-200
 
@@ -80,6 +80,8 @@ class PMPSystem:
         self.key = system_key(problem)
         self.integration_s = 0.0
         """Wall time spent in the shooting maps (reset by the solver for each run)."""
+        self.jit_error = ""
+        """Why jit=True fell back to the interpreted functions (empty when it did not)."""
         model = problem.model
         nu = np.array(model.scaling.nu)
         self.xi_nu = problem.xi * nu
@@ -140,7 +142,10 @@ class PMPSystem:
             [ca.vertcat(zn, ca.vec(ca.jtimes(zn, z, Phi)))],
         )
         if jit:
-            body = compiled(body, extra)
+            try:
+                body = compiled(body, extra)
+            except CompileError as exc:  # no compiler: the interpreted map gives the same numbers
+                self.jit_error = str(exc)
         A = ca.MX.sym("a", nz + nz * k)
         E = ca.MX.sym("par", 2)
         Hm = ca.MX.sym("h")
