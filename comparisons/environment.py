@@ -9,7 +9,7 @@ import subprocess
 from importlib import metadata
 from pathlib import Path
 
-_PACKAGES = ("gaitbench", "casadi", "numpy", "scipy", "cvxpy", "osqp")
+_PACKAGES = ("gaitbench", "casadi", "numpy", "scipy", "pandas", "cvxpy", "osqp", "clarabel")
 
 
 def _cpu() -> str:
@@ -22,20 +22,31 @@ def _cpu() -> str:
     return platform.processor() or platform.machine()
 
 
+def _git(root: Path, *args: str) -> str:
+    return subprocess.run(["git", "-C", str(root), *args], capture_output=True, text=True,
+                          timeout=5, check=True).stdout.strip()
+
+
+def _checkout() -> Path | None:
+    """The gaitbench git checkout: the package's own folder (editable install), else the
+    working directory when it is a gaitbench checkout (``pip install .`` then run)."""
+    for root in (Path(__file__).resolve().parent.parent, Path.cwd()):
+        pyproject = root / "pyproject.toml"
+        if pyproject.is_file() and 'name = "gaitbench"' in pyproject.read_text():
+            return root
+    return None
+
+
 def _commit() -> str:
-    root = Path(__file__).resolve().parent.parent
+    root = _checkout()
+    if root is None:
+        return ""
     try:
-        out = subprocess.run(
-            ["git", "-C", str(root), "rev-parse", "--short", "HEAD"],
-            capture_output=True, text=True, timeout=5, check=True,
-        ).stdout.strip()
-        dirty = subprocess.run(
-            ["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
-            capture_output=True, text=True, timeout=5,
-        ).stdout.strip()
-        return out + ("+dirty" if dirty else "")
+        out = _git(root, "rev-parse", "--short", "HEAD")
+        dirty = _git(root, "status", "--porcelain", "--untracked-files=no")
     except (OSError, subprocess.SubprocessError):
         return ""
+    return out + ("+dirty" if dirty else "")
 
 
 @functools.cache
