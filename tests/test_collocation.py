@@ -40,16 +40,13 @@ def test_warm_restart_from_own_solution_is_immediate():
     assert np.allclose(warm.solution.x, cold.solution.x, atol=1e-6)
 
 
-@pytest.mark.xfail(
-    run=False,
-    reason="scenario data: every heel-touch posture x(T) has the swing toe D 10-20 mm below "
-    "the ground (h_D(x_f) > 0), and N_B >= 0 is infeasible for table1 even without it",
-)
 @pytest.mark.parametrize("name", PAPER_SCENARIOS)
 def test_hard_hermite_simpson_meets_every_constraint(name):
+    """Issue 3: hard, Hermite-Simpson, N = 100, default start (paper formulation, then the
+    contact homotopy N >= -s W, s -> 0)."""
     from gaitbench.methods import solve
 
     res = solve(paper_problem(name), "collocation", CollocationOptions(N=100))
-    assert res.success, res.status
+    assert res.success, res.message
     assert res.evaluation.max_violation_mesh <= 1e-6
     assert res.evaluation.dyn_consistency <= 1e-3

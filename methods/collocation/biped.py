@@ -66,6 +66,17 @@ def point_model(problem: Problem, formulation: str) -> PointModel:
     return PointModel(fun, -np.ones(n), np.ones(n), g_lb, g_ub)
 
 
+CONTACT_ROWS = 2
+"""The last path rows of 'hard' are -N_A / W <= 0 and -N_B / W <= 0."""
+
+
+def contact_relaxed_ub(g_ub: np.ndarray, s: float) -> np.ndarray:
+    """Upper bounds of the 'hard' path rows with the contact relaxed to N_A, N_B >= -s W."""
+    ub = np.array(g_ub, dtype=float)
+    ub[-CONTACT_ROWS:] = s
+    return ub
+
+
 def structure_key(problem: Problem) -> tuple:
     """What of a problem fixes the point functions (not the end states nor T): two problems
     with equal keys share one NLP, e.g. the steps of a step-length continuation."""

@@ -1,21 +1,36 @@
 """``run``: solve one problem by direct collocation and return the common result type.
 
+Costate convention (``SolveResult.costate``, source "multipliers"): the defects are written
+x_{k+1} - x_k - h (...) = 0 in the scaled state xs = (qa, p / momentum unit) of eq. (14)
+and reduced time tau = t / T-bar (h = tau_f / N), and CasADi's Lagrangian is
+f + lam_g' g. Then the multiplier of the Simpson (Hermite-Simpson), trapezoidal or Radau
+defect approximates the maximum-principle costate w of H = w' (dxs/dtau) - L - penalty
+(eq. 36; L of eq. 31 per unit tau), i.e. dw/dtau = -dH/dxs, with no factor T-bar, and the
+control law u_i = Sat(w_{n+i} / (xi_i nu_i)) of eq. (39) holds where no hard constraint is
+active. Times: ``Costate.t`` is in seconds (tau T-bar) and covers the whole grid: t = 0
+(w = multiplier of the fixed initial state), the interval midpoints (trapezoidal,
+Hermite-Simpson: k + 1/2; LGR: the Radau points), t = T (w = minus the multiplier of the
+fixed final state). For 'hard', w is the costate of the constrained problem: along arcs
+where contact, torque or state constraints are active it also carries their multipliers,
+so the PMP equations (36)-(40), which know only the penalty, do not reproduce it there.
+
 The transcription of a (problem structure, options structure) pair is built once and
 cached; a re-solve only sets bounds and a starting point and calls IPOPT.
 """
 
 from __future__ import annotations
 
+import math
 import time
 from collections import OrderedDict
-from dataclasses import asdict
+from dataclasses import asdict, replace
 
 import numpy as np
 
 from gaitbench.problems.problem import Problem
 from gaitbench.problems.result import Costate, Solution, SolveResult
 
-from .biped import algebraic_guess, point_model, structure_key
+from .biped import algebraic_guess, contact_relaxed_ub, point_model, structure_key
 from .interpolant import SchemeInterpolant
 from .options import CollocationOptions
 from .schemes import scheme_table
@@ -88,7 +103,7 @@ def run(problem: Problem, options: CollocationOptions, guess: SolveResult | None
 
     Args:
         problem: the swing problem.
-        options: transcription and IPOPT options.
+        options: transcription, start strategy (``options.start``) and IPOPT options.
         guess: an earlier result; its NLP vectors and multipliers are reused when it was
             solved on the same transcription, else its trajectory is re-sampled.
 
@@ -96,32 +111,106 @@ def run(problem: Problem, options: CollocationOptions, guess: SolveResult | None
         The ``SolveResult``; success=False with IPOPT's status when IPOPT fails.
     """
     t_start = time.perf_counter()
+    if not options.warm_start:
+        guess = None
+    if options.formulation == "paper" or options.start == "direct":
+        return _run_direct(problem, options, guess, t_start)
+    tr, _ = transcription(problem, options)
+    if options.start == "auto" and _same_nlp(guess, tr):
+        res = _run_direct(problem, options, guess, t_start)
+        if res.success:
+            return res
+    return homotopy(problem, options, guess, t_start)
+
+
+def _same_nlp(guess, tr) -> bool:
+    prev = guess.solution.torque if guess is not None and guess.solution is not None else None
+    return isinstance(prev, SchemeInterpolant) and prev.key == tr.key
+
+
+def _start_point(problem, options, tr, tau, lbx, ubx, guess):
+    """(w0, lam_x0, lam_g0, description): the guess's own NLP vectors when it was solved on
+    this NLP, else its re-sampled trajectory (or the neutral guess) without multipliers."""
+    model = problem.model
+    if _same_nlp(guess, tr):
+        prev = guess.solution.torque
+        return np.clip(prev.w, lbx, ubx), prev.lam_x, prev.lam_g, "warm (primal + dual)"
+    Xs, U = _primal_guess(problem, options, tr, tau, guess)
+    Xs[0], Xs[-1] = lbx[: Xs.shape[1]], model.scale_state(problem.xf)
+    Z = algebraic_guess(problem, options.formulation, Xs, U)
+    start = "primal from guess" if guess is not None else "neutral guess"
+    return tr.layout.pack(Xs, U, Z), None, None, start
+
+
+def _run_direct(problem, options, guess, t_start) -> SolveResult:
     tr, built = transcription(problem, options)
     model = problem.model
     tau_f = problem.duration / model.scaling.time
     tau = tr.times(tau_f)
     lbx, ubx = tr.bounds(model.scale_state(problem.x0), model.scale_state(problem.xf))
-    if not options.warm_start:
-        guess = None
-    prev = guess.solution.torque if guess is not None and guess.solution is not None else None
-    lam_x0 = lam_g0 = None
-    if isinstance(prev, SchemeInterpolant) and prev.key == tr.key:
-        w0, lam_x0, lam_g0 = prev.w, prev.lam_x, prev.lam_g
-        w0 = np.clip(w0, lbx, ubx)
-        start = "warm (primal + dual)"
-    else:
-        Xs, U = _primal_guess(problem, options, tr, tau, guess)
-        Xs[0], Xs[-1] = lbx[: Xs.shape[1]], model.scale_state(problem.xf)
-        Z = algebraic_guess(problem, options.formulation, Xs, U)
-        w0 = tr.layout.pack(Xs, U, Z)
-        start = "primal from guess" if guess is not None else "neutral guess"
+    w0, lam_x0, lam_g0, start = _start_point(problem, options, tr, tau, lbx, ubx, guess)
     setup_s = time.perf_counter() - t_start
     out = tr.solve(tau_f, lbx, ubx, w0, lam_x0, lam_g0)
-    return _result(problem, options, tr, tau_f, tau, out, setup_s, built, start, t_start)
+    return _result(problem, options, tr, tau_f, tau, [out], setup_s, built, start, t_start)
 
 
-def _result(problem, options, tr: Transcription, tau_f, tau, out: IpoptOutcome, setup_s,
-            built, start, t_start) -> SolveResult:
+def homotopy(problem: Problem, options: CollocationOptions, guess: SolveResult | None = None,
+             t_start: float | None = None) -> SolveResult:
+    """The 'homotopy' start of ``CollocationOptions.start`` (see there) for 'hard'.
+
+    Returns:
+        The result of the last step (s = 0 when it succeeded); stats add the walk:
+        ``homotopy`` (text: s, status, iterations per step) and ``homotopy_s_reached``
+        (the smallest s solved, inf if none); iterations and times are totals.
+    """
+    t_start = time.perf_counter() if t_start is None else t_start
+    log = []
+    pre_s = pre_it = 0
+    if guess is None or guess.solution is None:
+        soft = _run_direct(problem, replace(options, formulation="paper", start="direct"),
+                           None, t_start)
+        log.append(f"paper {soft.status} {soft.stats['iterations']} it")
+        pre_s, pre_it = soft.stats["solve_s"], soft.stats["iterations"]
+        guess = soft if soft.solution is not None else None
+    tr, built = transcription(problem, options)
+    model = problem.model
+    tau_f = problem.duration / model.scaling.time
+    tau = tr.times(tau_f)
+    lbx, ubx = tr.bounds(model.scale_state(problem.x0), model.scale_state(problem.xf))
+    w0, lam_x0, lam_g0, start = _start_point(problem, options, tr, tau, lbx, ubx, guess)
+    setup_s = time.perf_counter() - t_start - pre_s
+    todo = [*options.homotopy_s, 0.0]
+    outs, reached, retried = [], math.inf, set()
+    while todo:
+        s = todo[0]
+        lbg, ubg = tr.path_bounds(None, contact_relaxed_ub(tr.model.g_ub, s))
+        out = tr.solve(tau_f, lbx, ubx, w0, lam_x0, lam_g0, lbg, ubg)
+        outs.append(out)
+        log.append(f"s={s:g} {out.stats.get('return_status')} {out.stats.get('iter_count')} it")
+        if out.stats.get("success", False):
+            w0, lam_x0, lam_g0, reached = out.w, out.lam_x, out.lam_g, s
+            todo.pop(0)
+        elif s not in retried and math.isfinite(reached):
+            retried.add(s)
+            todo.insert(0, math.sqrt(reached * s) if s > 0 else reached / 10)
+        else:
+            break
+    res = _result(problem, options, tr, tau_f, tau, outs, setup_s, built,
+                  f"homotopy from {start}", t_start, extra_iterations=pre_it,
+                  extra_solve_s=pre_s)
+    res.stats.update(homotopy="; ".join(log), homotopy_s_reached=float(reached))
+    if not res.success:
+        res = replace(res, message=f"{res.message}; homotopy solved down to s = {reached:g}"
+                      f" ({'; '.join(log)})")
+    return res
+
+
+def _result(problem, options, tr: Transcription, tau_f, tau, outs: list[IpoptOutcome],
+            setup_s, built, start, t_start, extra_iterations=0, extra_solve_s=0.0
+            ) -> SolveResult:
+    """The common result of the last IPOPT call of ``outs`` (iterations, solve time and
+    history summed over all of them)."""
+    out = outs[-1]
     model = problem.model
     Tb = model.scaling.time
     Xs, U, _ = tr.layout.unpack(out.w)
@@ -135,22 +224,26 @@ def _result(problem, options, tr: Transcription, tau_f, tau, out: IpoptOutcome, 
     tw, w = tr.costate(tau_f, out.lam_x, out.lam_g)
     costate = Costate(t=tw * Tb, w=w, source="multipliers")
     st = out.stats
-    its = st.get("iterations", {})
-    keys = [k for k in ("obj", "inf_pr", "inf_du", "mu", "alpha_pr", "alpha_du") if k in its]
-    history = [
-        {"iter": float(i), **{("objective" if k == "obj" else k): float(its[k][i]) for k in keys}}
-        for i in range(len(its.get("obj", [])))
-    ]
+    history = []
+    for o in outs:
+        its = o.stats.get("iterations", {})
+        keys = [k for k in ("obj", "inf_pr", "inf_du", "mu", "alpha_pr", "alpha_du") if k in its]
+        history += [
+            {"iter": float(len(history) + i),
+             **{("objective" if k == "obj" else k): float(its[k][i]) for k in keys}}
+            for i in range(len(its.get("obj", [])))
+        ]
     last = history[-1] if history else {}
     status = str(st.get("return_status", "unknown"))
     stats = {
-        "iterations": int(st.get("iter_count", len(history))),
+        "iterations": extra_iterations + sum(
+            int(o.stats.get("iter_count", 0)) for o in outs),
         "objective": out.objective,
         "inf_pr": last.get("inf_pr", float("nan")),
         "inf_du": last.get("inf_du", float("nan")),
         "build_s": tr.build_s if built else 0.0,
         "setup_s": setup_s,
-        "solve_s": out.solve_s,
+        "solve_s": extra_solve_s + sum(o.solve_s for o in outs),
         "total_s": time.perf_counter() - t_start,
         "cached_nlp": not built,
         "start": start,

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from itertools import pairwise
 from typing import Any, Literal, get_args
 
 Formulation = Literal["hard", "paper"]
 Scheme = Literal["trapezoidal", "hermite-simpson", "lgr"]
+Start = Literal["auto", "direct", "homotopy"]
 
 
 class CollocationOptionsError(ValueError):
@@ -28,6 +30,18 @@ class CollocationOptions:
     """Number of mesh intervals (uniform in time)."""
     degree: int = 3
     """Collocation points per interval of the 'lgr' scheme (ignored by the others)."""
+    start: Start = "auto"
+    """How the 'hard' formulation is started ('paper' always solves directly).
+    'direct': one IPOPT solve from ``guess`` (or the problem's neutral guess).
+    'homotopy': the 'paper' formulation on the same mesh first (unless ``guess`` has a
+    solution), then the hard problem with the contact bounds relaxed to N_A, N_B >= -s W
+    (W the weight) for s in ``homotopy_s`` and finally s = 0, each solve warm-starting the
+    next from its primal and dual solution; a failed step is retried once at the geometric
+    mean of the last solved s and the failed one. 'auto': 'direct' when ``guess`` was solved
+    on the same NLP (a warm re-solve), else 'homotopy'; if 'direct' fails, the homotopy
+    is tried from the same guess."""
+    homotopy_s: tuple[float, ...] = (1.0, 0.1, 0.01)
+    """Contact relaxations s of the 'homotopy' start, decreasing, > 0 (0 is appended)."""
     warm_start: bool = True
     """Start from ``guess`` when one is given: its primal trajectory, and its IPOPT
     multipliers too when it was solved on the same NLP (same structure and mesh)."""
@@ -55,6 +69,15 @@ class CollocationOptions:
         if not isinstance(self.degree, int) or not 1 <= self.degree <= 9:
             raise CollocationOptionsError(
                 f"CollocationOptions.degree = {self.degree!r}; allowed: 1..9"
+            )
+        if self.start not in get_args(Start):
+            raise CollocationOptionsError(
+                f"CollocationOptions.start = {self.start!r}; allowed: {get_args(Start)}"
+            )
+        hs = tuple(self.homotopy_s)
+        if any(v <= 0 for v in hs) or any(a <= b for a, b in pairwise(hs)):
+            raise CollocationOptionsError(
+                f"CollocationOptions.homotopy_s = {self.homotopy_s!r}; need decreasing values > 0"
             )
         if self.tol <= 0 or self.max_iter < 0:
             raise CollocationOptionsError("CollocationOptions.tol must be > 0, max_iter >= 0")

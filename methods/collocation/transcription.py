@@ -214,11 +214,27 @@ class Transcription:
         zl, zu = np.full((K, L.nz), -np.inf), np.full((K, L.nz), np.inf)
         return L.pack(xl, ul, zl), L.pack(xu, uu, zu)
 
-    def solve(self, tau_f: float, lbx, ubx, w0, lam_x0=None, lam_g0=None) -> IpoptOutcome:
-        """One IPOPT call; a warm start (multipliers given) uses the warm solver."""
+    def path_bounds(self, g_lb=None, g_ub=None) -> tuple[np.ndarray, np.ndarray]:
+        """lbg, ubg with the path constraint bounds (ng,) replaced at every point (e.g. a
+        relaxed contact bound of a homotopy); None keeps the model's."""
+        L = self.layout
+        lbg, ubg = self.lbg.copy(), self.ubg.copy()
+        start = L.rows * L.nx * L.N + L.nalg * L.K
+        sl = slice(start, start + L.ng * L.K)
+        if g_lb is not None:
+            lbg[sl] = np.tile(g_lb, L.K)
+        if g_ub is not None:
+            ubg[sl] = np.tile(g_ub, L.K)
+        return lbg, ubg
+
+    def solve(self, tau_f: float, lbx, ubx, w0, lam_x0=None, lam_g0=None, lbg=None, ubg=None
+              ) -> IpoptOutcome:
+        """One IPOPT call; a warm start (multipliers given) uses the warm solver. lbg, ubg
+        default to the model's bounds (see ``path_bounds``)."""
         warm = lam_x0 is not None and lam_g0 is not None
         solver = self._solver(warm)
-        args = {"x0": w0, "p": tau_f, "lbx": lbx, "ubx": ubx, "lbg": self.lbg, "ubg": self.ubg}
+        args = {"x0": w0, "p": tau_f, "lbx": lbx, "ubx": ubx,
+                "lbg": self.lbg if lbg is None else lbg, "ubg": self.ubg if ubg is None else ubg}
         if warm:
             args.update(lam_x0=lam_x0, lam_g0=lam_g0)
         t0 = time.perf_counter()
