@@ -95,9 +95,10 @@ def test_subproblem_is_the_linearisation_of_defects_and_constraints():
 
 
 @pytest.mark.parametrize(("rho", "accept", "factor"),
-                         [(-1.0, False, 0.5), (0.1, True, 0.5), (0.5, True, 1.0), (0.9, True, 2.0)])
+                         [(-1.0, False, 0.5), (0.05, True, 0.5), (0.3, True, 1.0),
+                          (0.9, True, 2.0)])
 def test_trust_region_rule(rho, accept, factor):
-    """The SCvx update of the scvx docstring with rho0 = 0, rho1 = 0.25, rho2 = 0.7."""
+    """The SCvx update of the scvx docstring with rho0 = 0, rho1 = 0.1, rho2 = 0.5."""
     opt = SCPOptions()
     assert trust_update(rho, 0.5, opt) == (accept, 0.5 * factor)
 
@@ -108,7 +109,8 @@ def test_rejected_step_is_not_taken():
     so with rho0 = 0.2 it is rejected; rejected steps leave the reference and shrink the
     radius."""
     mesh = Mesh(_pendulum(), 20)
-    opt = SCPOptions(N=20, trust_radius=4.0, trust_max=8.0, max_iter=40, rho0=0.2)
+    opt = SCPOptions(N=20, trust_radius=4.0, trust_max=8.0, max_iter=40, rho0=0.2, rho1=0.25,
+                     rho2=0.7)
     out = scvx(Subproblem(mesh), np.zeros((21, 2)), np.zeros((21, 1)), opt)
     hist = out.history
     rejected = [i for i, h in enumerate(hist[:-1]) if not h["accepted"]]
@@ -125,14 +127,17 @@ def test_rejected_step_is_not_taken():
 @pytest.mark.parametrize("solver", ["CLARABEL", "OSQP"])
 def test_double_integrator_reaches_the_known_optimum(solver):
     """SCP returns the exact optimum of the transcribed problem (KKT solve), and that
-    optimum tends to the analytic J* = 12, u* = 6 - 12 t as the mesh is refined."""
+    optimum tends to the analytic J* = 12, u* = 6 - 12 t as the mesh is refined. The
+    stopping test is tightened to 1e-10 (default 1e-6 stops within ~1e-5 of J) and the
+    proximal term is off (it damps steps, so the step test stops ~1e-4 short in u): the
+    comparison is of plain SCvx with the exact optimum."""
     ocp = _double_integrator()
     errors = []
     for N in (10, 20):
         mesh = Mesh(ocp, N)
         opt = SCPOptions(N=N, trust_radius=4.0, trust_max=64.0, solver=solver,
                          osqp={"eps_abs": 1e-7, "eps_rel": 1e-7, "max_iter": 200000},
-                         feas_tol=1e-6)
+                         feas_tol=1e-6, decrease_tol=1e-10, prox_weight=0.0)
         out = scvx(Subproblem(mesh), np.zeros((N + 1, 2)), np.zeros((N + 1, 1)), opt)
         assert out.converged, out.message
         U_kkt, J_kkt = _discrete_optimum(mesh)

@@ -9,12 +9,13 @@ QPSolver = Literal["OSQP", "CLARABEL"]
 
 
 def _default_osqp() -> dict[str, Any]:
-    return {"eps_abs": 1e-5, "eps_rel": 1e-5, "max_iter": 100000, "polishing": True}
+    return {"eps_abs": 1e-7, "eps_rel": 1e-7, "max_iter": 200000, "polishing": True}
 
 
 @dataclass(frozen=True)
 class SCPOptions:
-    """SCvx successive convexification on a trapezoidal mesh, subproblems solved by OSQP.
+    """SCvx successive convexification on a trapezoidal mesh; convex subproblems solved
+    through cvxpy by Clarabel (default) or OSQP (see ``solver``).
 
     Variables are in the paper's scaled units (eq. 14-15): the trust region is an
     infinity-norm box on the scaled state and normalised torque.
@@ -22,8 +23,9 @@ class SCPOptions:
 
     N: int = 50
     """Mesh intervals (N + 1 uniform nodes, trapezoidal defects)."""
-    max_iter: int = 200
-    """Largest number of SCP iterations (convex subproblems solved)."""
+    max_iter: int = 500
+    """Largest number of SCP iterations (convex subproblems solved). The obstacle scenario
+    needs ~290 at N=20 and ~360 at N=50 with the defaults (Clarabel, 2-core machine)."""
     trust_radius: float = 0.5
     """Initial trust radius eta_0 (infinity norm of the step in scaled units)."""
     trust_min: float = 1e-7
@@ -36,9 +38,10 @@ class SCPOptions:
     """eta <- eta * trust_grow when rho >= rho2."""
     rho0: float = 0.0
     """A step with ratio rho < rho0 is rejected."""
-    rho1: float = 0.25
-    """Accepted steps with rho < rho1 shrink the trust region."""
-    rho2: float = 0.7
+    rho1: float = 0.1
+    """Accepted steps with rho < rho1 shrink the trust region (0.25 shrank it on too many
+    useful steps: obstacle stopped at 200 iterations)."""
+    rho2: float = 0.5
     """Accepted steps with rho >= rho2 grow it."""
     penalty_weight: float = 10.0
     """lambda of the exact L1 penalty on virtual control and constraint buffers. It must
@@ -48,19 +51,26 @@ class SCPOptions:
     """lambda <- lambda * penalty_growth at a stationary point that is not feasible."""
     penalty_max: float = 1.0e4
     """Largest lambda; stationary and infeasible there is reported as 'infeasible'."""
-    prox_weight: float = 0.0
-    """mu of an optional proximal term mu/2 |z - z_r|^2 in the subproblem (helps OSQP;
-    it vanishes at a stationary point, so the converged trajectory is unchanged)."""
+    prox_weight: float = 0.1
+    """mu of the proximal term mu/2 |z - z_r|^2 in the subproblem, a crude second-order
+    model (the linearisation has none in the states); it vanishes at a stationary point.
+    0.1 saves 10-30 % of the iterations; 1.0 is too strong (table1 N=20: 390 iterations,
+    and to another, lower local optimum 0.0761 instead of 0.0820)."""
     step_tol: float = 1e-6
     """Converged when an accepted step's infinity norm is below this ..."""
     feas_tol: float = 1e-7
     """... and the nonlinear defects and constraint violations are below this."""
-    decrease_tol: float = 1e-7
-    """... or when the predicted decrease is below decrease_tol (1 + |J|) at a feasible point."""
+    decrease_tol: float = 1e-6
+    """... or when the predicted decrease is below decrease_tol (1 + |J|) at a feasible point.
+    1e-7 costs a first-order tail of 40+ iterations with eta ~ 1e-4 for a cost change of
+    2e-4 relative (table1 N=20; obstacle N=50 then needs more than 400 iterations)."""
     solver: QPSolver = "CLARABEL"
-    """The QP solver behind cvxpy: 'CLARABEL' (interior point, ~15 iterations per
-    subproblem, accurate to 1e-8) or 'OSQP' (ADMM, warm-started; 1e4-1e5 iterations per
-    subproblem here and only ~1e-5 accurate, which caps the SCP's own accuracy)."""
+    """The QP solver behind cvxpy. Measured on hard table1, N=20, 2-core machine:
+    'CLARABEL' (interior point): 80 SCP iterations, 1037 IP iterations (~13 per QP),
+    2.9 s, cost 0.0819658; 'OSQP' (ADMM, warm-started, eps 1e-7, polishing): 81 SCP
+    iterations, 3.7e6 ADMM iterations (~45,000 per QP, still ~1e-5 off in the QP
+    objective), 245 s, cost 0.0819659 and lambda raised to 1e3 on the way. The L1 exact
+    penalty makes the subproblem LP-like, which ADMM solves slowly; Clarabel is the default."""
     osqp: dict[str, Any] = field(default_factory=_default_osqp)
     """Settings passed to OSQP through cvxpy (eps_abs, eps_rel, max_iter, polishing, ...)."""
     clarabel: dict[str, Any] = field(default_factory=dict)
