@@ -1,16 +1,11 @@
-"""PMP method: eqs. (37) and (39) against H of eq. (36), and the shooting of (40, 35)."""
-
-import dataclasses
+"""PMP method: eqs. (37) and (39) against H of eq. (36); shooting in test_pmp_hybrid.py."""
 
 import numpy as np
 import pytest
 from scipy.optimize import minimize
 
-from gaitbench.methods.pmp.options import PMPOptions
-from gaitbench.methods.pmp.shooting import newton
-from gaitbench.methods.pmp.solver import neutral_unknowns, shooting_problem
 from gaitbench.methods.pmp.system import PMPSystem
-from gaitbench.problems import Problem, paper_problem
+from gaitbench.problems import paper_problem
 
 
 @pytest.fixture(scope="module")
@@ -74,33 +69,3 @@ def test_smoothed_penalty_is_the_exact_penalty_at_eps_zero(table1_system):
         exact = float(problem.penalty(qa))
         smooth = float(table1_system.penalty(qa, [0.0, problem.scenario.penalty.r]))
         assert smooth == pytest.approx(exact, rel=1e-12, abs=1e-12)
-
-
-@pytest.fixture(scope="module")
-def converged():
-    """Table I with a light penalty (r = 1), 4 shooting intervals of 10 RK4 steps."""
-    sc = paper_problem("table1").scenario
-    problem = Problem(dataclasses.replace(sc, penalty=dataclasses.replace(sc.penalty, r=1.0)))
-    opts = PMPOptions(nodes=4, steps=40)
-    sp = shooting_problem(problem, opts)
-    par = np.array([0.0, 1.0])
-    out = newton(sp, neutral_unknowns(problem, sp), par, 1e-10, 40, 1 / 1024, [])
-    return sp, par, out
-
-
-def test_shooting_residual_vanishes_at_the_converged_costate(converged):
-    sp, par, out = converged
-    assert out.converged, out.reason
-    r, _ = sp.residual(out.y, par)
-    assert np.max(np.abs(r)) <= 1e-10
-
-
-def test_newton_converges_from_a_perturbed_costate(converged):
-    sp, par, out = converged
-    rng = np.random.default_rng(3)
-    y = out.y + 0.02 * np.max(np.abs(out.y)) * rng.standard_normal(out.y.size)
-    history: list[dict] = []
-    again = newton(sp, y, par, 1e-10, 40, 1 / 1024, history)
-    assert again.converged, again.reason
-    assert history and history[0]["residual"] > 1e-4
-    np.testing.assert_allclose(again.y, out.y, atol=1e-7 * np.max(np.abs(out.y)))
