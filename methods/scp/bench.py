@@ -8,6 +8,24 @@ total (canonicalisation, QP solver, linearisation), cost; IPOPT on ``reference``
 defects, constraints and cost) from the same start: iterations, time, cost; the relative
 cost gap; and, unless disabled, the cost of collocation ``hard`` trapezoidal on N intervals
 through the registry (another engineer's method, run only through its public name).
+
+Measured with the defaults (Clarabel), hard formulation, 2 shared cores, from
+``problem.initial_guess`` (s/it = solve time per iteration; gap = SCP cost / IPOPT - 1):
+
+    scenario  N   SCP it  QP it  s/it   total s  cost      IPOPT it  s/it   s    cost      gap
+    table1    20   80     1037   0.040   3.9     0.081966   44      0.016  0.7  0.081966  +3e-6
+    table2    20   63      842   0.040   3.1     0.123721   39      0.012  0.5  0.123721  +1e-6
+    obstacle  20  288     3707   0.046  14.6     0.131674  122      0.019  2.3  0.124479  +5.8 %
+    table1    50  103     1384   0.079   9.2     0.072466   67      0.031  2.1  0.113744  -36 %
+    table2    50   68      901   0.103   8.1     0.121223   48      0.047  2.2  0.122035  -0.7 %
+    obstacle  50  359     5176   0.100  38.1     0.121778  106      0.039  4.2  0.121114  +0.5 %
+
+Different signs of the gap are different local optima of the same NLP from the same start
+(table1 N=50: SCP's is 36 % cheaper; obstacle N=20: IPOPT's is 5.8 % cheaper). With OSQP
+(eps 1e-7) table1 N=20 converges to the same cost in 81 iterations but 3.7e6 ADMM
+iterations and 245 s (see ``SCPOptions.solver``). table5_flexed_knee N=20: IPOPT 0.27478;
+SCP reaches a feasible 0.27493 but is not converged after 500 iterations, and started from
+IPOPT's solution it drifts to 0.27553 without converging either.
 """
 
 from __future__ import annotations
