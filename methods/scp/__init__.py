@@ -1,5 +1,6 @@
-"""Sequential convex programming (SCvx) with cvxpy and OSQP: see ``scvx`` for the iteration,
-``subproblem`` for the convex subproblem and ``ocp`` for the transcription."""
+"""Sequential convex programming (SCvx) with cvxpy (Clarabel by default, or OSQP): see
+``scvx`` for the iteration, ``subproblem`` for the convex subproblem and ``ocp`` for the
+transcription."""
 
 from gaitbench.methods.registry import MethodSpec, register
 
@@ -8,7 +9,7 @@ from .options import SCPOptions
 
 register(MethodSpec(
     "scp", SCPOptions, run,
-    "SCvx successive convexification, trapezoidal mesh, cvxpy + OSQP subproblems",
+    "SCvx successive convexification, trapezoidal mesh, cvxpy subproblems (Clarabel or OSQP)",
 ))
 
 __all__ = ["SCPOptions", "run"]
