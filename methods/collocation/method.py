@@ -62,6 +62,7 @@ def transcription(problem: Problem, options: CollocationOptions) -> tuple[Transc
         options.N,
         options.ipopt_options(),
         expand=options.expand,
+        cache_key=key if options.disk_cache else None,
     )
     tr.key = key
     _CACHE[key] = tr

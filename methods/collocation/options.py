@@ -51,6 +51,10 @@ class CollocationOptions:
     """IPOPT ``max_iter``."""
     expand: bool = True
     """Expand the mapped MX graph to SX before IPOPT (faster evaluations)."""
+    disk_cache: bool = False
+    """Keep built solvers on disk across processes (``diskcache.py``; a cold process then
+    loads instead of building). Off by default: the serialised expanded-SX solver of
+    table1 hard HS N = 100 is 322 MB and loads in 6 s (vs a 30 s build, loaded machine)."""
     ipopt: dict[str, Any] = field(default_factory=dict)
     """Raw IPOPT options, passed through last (they override the fields above)."""
 

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from . import diskcache
 from .schemes import SchemeTable, lagrange_matrix
 
 
@@ -122,7 +123,7 @@ class Transcription:
     """The NLP of a ``PointModel`` on N intervals of a scheme, with its IPOPT solvers."""
 
     def __init__(self, model: PointModel, table: SchemeTable, N: int, ipopt: dict,
-                 expand: bool = True):
+                 expand: bool = True, cache_key=None):
         t0 = time.perf_counter()
         self.model, self.table = model, table
         nx, nu, nz, nalg, ng = model.sizes
@@ -170,11 +171,16 @@ class Transcription:
         self._expand = expand
         self._ipopt = dict(ipopt)
         self._solvers: dict[bool, ca.Function] = {}
+        self._cache_key = cache_key
         self.points_local = table.c
         self._solver(False)
         self.build_s = time.perf_counter() - t0
 
     def _solver(self, warm: bool) -> ca.Function:
+        if warm not in self._solvers and self._cache_key is not None:
+            loaded = diskcache.load((self._cache_key, warm))
+            if loaded is not None:
+                self._solvers[warm] = loaded
         if warm not in self._solvers:
             opts = dict(self._ipopt)
             if warm:
@@ -192,6 +198,8 @@ class Transcription:
                 {"ipopt": opts, "expand": self._expand, "error_on_fail": False,
                  "print_time": False},
             )
+            if self._cache_key is not None:
+                diskcache.save((self._cache_key, warm), self._solvers[warm])
         return self._solvers[warm]
 
     def times(self, tau_f: float) -> np.ndarray:
