@@ -27,6 +27,7 @@ from gaitbench.problems.errors import GaitbenchError
 from gaitbench.problems.problem import Problem
 from gaitbench.problems.result import Costate, Solution, SolveResult
 
+from .blas import single_threaded_blas
 from .options import PMPOptions
 from .shooting import ShootingProblem, levenberg_marquardt, newton
 from .system import PMPSystem, system_key
@@ -184,7 +185,16 @@ def continuation(problem: Problem, options: PMPOptions, history: list[dict], sta
 
 
 def run(problem: Problem, options: PMPOptions, guess: SolveResult | None = None) -> SolveResult:
-    """Solve the TPBVP (40, 35) by shooting; see the module docstring for the guesses."""
+    """Solve the TPBVP (40, 35) by shooting; see the module docstring for the guesses.
+
+    BLAS runs single-threaded meanwhile (``blas.single_threaded_blas``: the Newton systems
+    are small and the threads' busy-waiting slows the integration on a loaded machine).
+    """
+    with single_threaded_blas():
+        return _run(problem, options, guess)
+
+
+def _run(problem: Problem, options: PMPOptions, guess: SolveResult | None) -> SolveResult:
     t0 = time.perf_counter()
     history: list[dict] = []
     stats: dict = {"newton_iterations": 0, "continuation_steps": 0}
@@ -219,6 +229,7 @@ def run(problem: Problem, options: PMPOptions, guess: SolveResult | None = None)
         iterations=stats["newton_iterations"], objective=quad[1], cost=quad[0],
         boundary_residual=out.residual, setup_s=setup_s, solve_s=solve_s,
         integration_s=sum(sysm.integration_s for sysm in _SYSTEMS.values()),
+        jit_error=sp.system.jit_error,
         total_s=time.perf_counter() - t0,
     )
     return SolveResult(

@@ -1,0 +1,103 @@
+"""Benchmark of the PMP method: hybrid start on every paper scenario, Table I timing,
+and the paper-style continuation.
+
+    python -m gaitbench.methods.pmp.bench [--scenarios table1 ...] [--jit] [--continuation]
+
+For each scenario it solves collocation ('paper' formulation, Hermite-Simpson, N = 200),
+then PMP from its states and costates (``PMPOptions(guess='costate')``; K = 10, 200 RK4
+steps for n = 4, K = 40, 400 steps for n = 5) and prints: success, Newton iterations,
+scaled residual, J_r against collocation, the largest joint-angle and costate deviations,
+min N_A / N_B of both solutions (the common evaluator), and the PMP solve time (wall clock,
+this machine; with --jit the shooting maps are compiled once into the cache of
+``compiled.cache_dir``, so the first run pays tens of seconds of gcc per scenario).
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import numpy as np
+
+from gaitbench.methods import solve
+from gaitbench.problems import PAPER_SCENARIOS, paper_problem
+
+from .options import PMPOptions
+
+
+def pmp_options(problem, jit: bool, guess: str = "costate") -> PMPOptions:
+    """The options used for a scenario (see the module docstring)."""
+    if problem.n <= 4:
+        return PMPOptions(guess=guess, nodes=10, steps=200, jit=jit)
+    return PMPOptions(guess=guess, nodes=40, steps=400, jit=jit)
+
+
+def _at(t, source_t, values):
+    return np.stack([np.interp(t, source_t, v) for v in values.T], axis=1)
+
+
+def hybrid(name: str, jit: bool, repeats: int = 1) -> None:
+    """One line of the hybrid comparison for a scenario (PMP solve time: median of
+    ``repeats`` solves)."""
+    from gaitbench.methods.collocation import CollocationOptions
+
+    problem = paper_problem(name)
+    t0 = time.perf_counter()
+    coll = solve(problem, "collocation",
+                 CollocationOptions(formulation="paper", scheme="hermite-simpson", N=200))
+    coll_s = time.perf_counter() - t0
+    opts = pmp_options(problem, jit)
+    if jit:  # build (or load) the compiled maps outside the timed solve
+        solve(problem, "pmp", opts, coll, evaluate=False)
+    res = solve(problem, "pmp", opts, coll)
+    times = [res.stats.get("solve_s", float("nan"))]
+    times += [solve(problem, "pmp", opts, coll, evaluate=False).stats["solve_s"]
+              for _ in range(repeats - 1)]
+    st, n = res.stats, problem.n
+    line = (f"{name:20s} {res.status:10s} it {st.get('newton_iterations', 0):3d} "
+            f"res {st.get('boundary_residual', float('nan')):.1e}")
+    if res.solution is not None:
+        dq = np.max(np.abs(res.solution.x[:, :n]
+                           - _at(res.solution.t, coll.solution.t, coll.solution.x[:, :n])))
+        w = res.costate.w
+        dw = np.max(np.abs(w - _at(res.costate.t, coll.costate.t, coll.costate.w)), axis=0)
+        dw_rel = float(np.max(dw / np.max(np.abs(w), axis=0)))
+        rel = st["objective"] / coll.stats["objective"] - 1
+        ev, evc = res.evaluation, coll.evaluation
+        line += (f" J_r {st['objective']:.6f} (coll {coll.stats['objective']:.6f}, "
+                 f"{rel:+.1e}) |dq| {dq:.1e} rad |dw|/|w| {dw_rel:.1e}")
+        if ev is not None and evc is not None:
+            line += (f" N_A {ev.min_N_A:7.1f} N_B {ev.min_N_B:7.1f} (coll {evc.min_N_A:7.1f}"
+                     f" / {evc.min_N_B:7.1f}) N E {ev.energy_J:.1f} J")
+    line += f" pmp solve {statistics.median(times):.3f} s (coll {coll_s:.1f} s)"
+    print(line, flush=True)
+
+
+def continuation(name: str, jit: bool) -> None:
+    """The paper-style walk from a short step: outcome, steps, iterations, time."""
+    problem = paper_problem(name)
+    res = solve(problem, "pmp", pmp_options(problem, jit, "continuation"), evaluate=False)
+    st = res.stats
+    print(f"{name:20s} continuation {res.status}: {res.message} start "
+          f"{st.get('continuation_start_m', float('nan')):.2f} m, steps "
+          f"{st.get('continuation_steps')}, Newton it {st.get('newton_iterations')}, "
+          f"total {st.get('total_s', float('nan')):.1f} s", flush=True)
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scenarios", nargs="*", default=list(PAPER_SCENARIOS))
+    ap.add_argument("--jit", action="store_true", help="compiled shooting maps")
+    ap.add_argument("--continuation", action="store_true", help="also time the walk")
+    ap.add_argument("--repeats", type=int, default=1, help="PMP solves timed per scenario")
+    a = ap.parse_args(argv)
+    for name in a.scenarios:
+        hybrid(name, a.jit, a.repeats)
+    if a.continuation:
+        for name in a.scenarios:
+            continuation(name, a.jit)
+
+
+if __name__ == "__main__":
+    main()
