@@ -69,3 +69,15 @@ def test_smoothed_penalty_is_the_exact_penalty_at_eps_zero(table1_system):
         exact = float(problem.penalty(qa))
         smooth = float(table1_system.penalty(qa, [0.0, problem.scenario.penalty.r]))
         assert smooth == pytest.approx(exact, rel=1e-12, abs=1e-12)
+
+
+def test_blas_is_single_threaded_inside_the_block_and_restored_after():
+    """``single_threaded_blas`` sets every loaded OpenBLAS to one thread, then restores it."""
+    from gaitbench.methods.pmp.blas import _controls, single_threaded_blas
+
+    np.linalg.solve(np.eye(3), np.ones(3))  # make sure NumPy's BLAS is loaded
+    controls = _controls()
+    before = [get() for _, get in controls]
+    with single_threaded_blas():
+        assert all(get() == 1 for _, get in controls)
+    assert [get() for _, get in controls] == before

@@ -12,6 +12,14 @@ r = ``continuation_r_start`` and no obstacle, by multiple shooting from the neut
 Then one parameter s in [0, 1] walks the data to the target: step length linearly,
 log r linearly, obstacle height linearly from 0; each solution seeds the next through a
 secant predictor in s. At the target the smoothing schedule is walked to its end.
+
+Status (measured, table1): the first problem of the walk (L = 0.17-0.20 m, r = 1e-3..1)
+does not converge from the neutral guess. Levenberg-Marquardt stagnates at a scaled
+residual of 4e-3 (K = 40) to 2e-2 (K = 10), with or without smoothing eps = 0.3 -> 0, with
+the stance-ankle torque saturated over 40-90 % of the swing and the largest residuals in
+the q1 node matching: likely no motion of that short step meets the torque box with the
+end postures of the hip-travel rule. The hybrid guess (guess='costate') converges on all
+six paper scenarios.
 """
 
 from __future__ import annotations
