@@ -63,6 +63,8 @@ def transcription(problem: Problem, options: CollocationOptions) -> tuple[Transc
         options.ipopt_options(),
         expand=options.expand,
         cache_key=key if options.disk_cache else None,
+        derivatives=options.derivatives,
+        compile=options.compile,
     )
     tr.key = key
     _CACHE[key] = tr
@@ -247,6 +249,7 @@ def _result(problem, options, tr: Transcription, tau_f, tau, outs: list[IpoptOut
         "solve_s": extra_solve_s + sum(o.solve_s for o in outs),
         "total_s": time.perf_counter() - t_start,
         "cached_nlp": not built,
+        "compiled": bool(tr.points is not None and tr.points.compiled),
         "start": start,
         "n_variables": int(out.w.size),
         "n_constraints": int(out.lam_g.size),

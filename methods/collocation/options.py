@@ -9,6 +9,7 @@ from typing import Any, Literal, get_args
 Formulation = Literal["hard", "paper"]
 Scheme = Literal["trapezoidal", "hermite-simpson", "lgr"]
 Start = Literal["auto", "direct", "homotopy"]
+Derivatives = Literal["blocks", "casadi"]
 
 
 class CollocationOptionsError(ValueError):
@@ -49,12 +50,20 @@ class CollocationOptions:
     """IPOPT ``tol`` (also sets ``constr_viol_tol`` to tol / 10)."""
     max_iter: int = 1000
     """IPOPT ``max_iter``."""
+    derivatives: Derivatives = "blocks"
+    """How IPOPT's derivatives are made. 'blocks': assembled from per-point Jacobians and
+    per-point Lagrangian Hessians mapped over the mesh (``pointfuns.py``, ``assembly.py``;
+    nothing is derived on the whole NLP, so building is ~10x faster and evaluation too).
+    'casadi': nlpsol derives them from the mapped graph (the reference; same values)."""
+    compile: bool = True
+    """'blocks' only: compile the point functions to C with gcc, cached on disk
+    (``pointfuns.py``); falls back to interpreted SX without a compiler."""
     expand: bool = True
-    """Expand the mapped MX graph to SX before IPOPT (faster evaluations)."""
+    """'casadi' only: expand the mapped MX graph to SX before IPOPT."""
     disk_cache: bool = False
-    """Keep built solvers on disk across processes (``diskcache.py``; a cold process then
-    loads instead of building). Off by default: the serialised expanded-SX solver of
-    table1 hard HS N = 100 is 322 MB and loads in 6 s (vs a 30 s build, loaded machine)."""
+    """'casadi' only: keep built solvers on disk across processes (``diskcache.py``). Off
+    by default: the serialised expanded-SX solver of table1 hard HS N = 100 is 322 MB and
+    loads in 6 s (vs a 30 s build, loaded machine)."""
     ipopt: dict[str, Any] = field(default_factory=dict)
     """Raw IPOPT options, passed through last (they override the fields above)."""
 
@@ -74,6 +83,11 @@ class CollocationOptions:
             raise CollocationOptionsError(
                 f"CollocationOptions.degree = {self.degree!r}; allowed: 1..9"
             )
+        if self.derivatives not in get_args(Derivatives):
+            raise CollocationOptionsError(
+                f"CollocationOptions.derivatives = {self.derivatives!r}; "
+                f"allowed: {get_args(Derivatives)}"
+            )
         if self.start not in get_args(Start):
             raise CollocationOptionsError(
                 f"CollocationOptions.start = {self.start!r}; allowed: {get_args(Start)}"
@@ -90,7 +104,9 @@ class CollocationOptions:
     def structure_key(self) -> tuple:
         """What fixes the NLP's structure (the cache key part from the options)."""
         deg = self.degree if self.scheme == "lgr" else 0
-        return (self.formulation, self.scheme, self.N, deg, self.expand)
+        how = (self.derivatives, self.compile) if self.derivatives == "blocks" else (
+            self.derivatives, self.expand)
+        return (self.formulation, self.scheme, self.N, deg, *how)
 
     def ipopt_options(self) -> dict[str, Any]:
         """The IPOPT option dict these fields stand for."""

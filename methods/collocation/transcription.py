@@ -9,11 +9,12 @@ table (``schemes.py``) says where the points of an interval are and how the defe
 The NLP is built once (per-point functions mapped over all points) and reused: the end
 states, bounds and the horizon tau_f are inputs of each solve, not part of the structure.
 
-Decision vector layout (K = N m + 1 points, point k m + j is local point j of interval k):
+Decision vector layout (K = N m + 1 points, point k m + j is local point j of interval k),
+point by point so that the Lagrangian Hessian is block diagonal:
 
-    w = [ vec(X) (nx K) | vec(U) (nu K) | vec(Z) (nz K) ],   vec = column by column,
+    w = [ x_0 u_0 z_0 | x_1 u_1 z_1 | ... ]   (nv = nx + nu + nz per point),
 
-so X[:, i] = w[i nx:(i+1) nx]. ``Layout.unpack`` inverts it. Constraint vector layout:
+``Layout.unpack`` inverts it. Constraint vector layout:
 
     g = [ defect row 0 (nx N) | ... | defect row rows-1 | alg (nalg K) | path (ng K) | c0 ]
 
@@ -28,7 +29,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from . import diskcache
+from . import assembly, diskcache, pointfuns
 from .schemes import SchemeTable, lagrange_matrix
 
 
@@ -80,19 +81,22 @@ class Layout:
         """Number of points."""
         return self.N * self.m + 1
 
+    @property
+    def nv(self) -> int:
+        """Decision variables per point."""
+        return self.nx + self.nu + self.nz
+
     def unpack(self, w) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Decision vector -> X (K, nx), U (K, nu), Z (K, nz)."""
-        w = np.asarray(w, dtype=float).ravel()
-        K, a, b = self.K, self.nx * self.K, (self.nx + self.nu) * self.K
-        return (
-            w[:a].reshape(K, self.nx),
-            w[a:b].reshape(K, self.nu),
-            w[b:].reshape(K, self.nz),
-        )
+        P = np.asarray(w, dtype=float).reshape(self.K, self.nv)
+        a, b = self.nx, self.nx + self.nu
+        return P[:, :a].copy(), P[:, a:b].copy(), P[:, b:].copy()
 
     def pack(self, X, U, Z) -> np.ndarray:
         """Inverse of ``unpack``."""
-        return np.concatenate([np.ravel(X), np.ravel(U), np.ravel(Z)])
+        K = self.K
+        return np.hstack([np.reshape(X, (K, self.nx)), np.reshape(U, (K, self.nu)),
+                          np.reshape(Z, (K, self.nz))]).ravel()
 
     def defect_multipliers(self, lam_g) -> list[np.ndarray]:
         """Per defect row, the (N, nx) multipliers."""
@@ -120,22 +124,37 @@ class IpoptOutcome:
 
 
 class Transcription:
-    """The NLP of a ``PointModel`` on N intervals of a scheme, with its IPOPT solvers."""
+    """The NLP of a ``PointModel`` on N intervals of a scheme, with its IPOPT solvers.
+
+    derivatives='blocks' (default): IPOPT's gradient, constraint Jacobian and Lagrangian
+    Hessian are assembled from the mapped per-point functions of ``pointfuns.py`` (exact,
+    block sparse, nothing derived on the whole NLP); ``compile`` uses their compiled C.
+    derivatives='casadi': nlpsol derives them from the mapped graph (expanded to SX when
+    ``expand``), the reference implementation (slower to build and to evaluate).
+    """
 
     def __init__(self, model: PointModel, table: SchemeTable, N: int, ipopt: dict,
-                 expand: bool = True, cache_key=None):
+                 expand: bool = True, cache_key=None, derivatives: str = "blocks",
+                 compile: bool = True):
         t0 = time.perf_counter()
         self.model, self.table = model, table
         nx, nu, nz, nalg, ng = model.sizes
         m = table.m
         self.layout = L = Layout(N, m, nx, nu, nz, table.A.shape[0], nalg, ng)
-        K = L.K
-        w = ca.MX.sym("w", (nx + nu + nz) * K)
+        K, nv = L.K, L.nv
+        w = ca.MX.sym("w", nv * K)
         tau_f = ca.MX.sym("tau_f")
-        X = ca.reshape(w[: nx * K], nx, K)
-        U = ca.reshape(w[nx * K : (nx + nu) * K], nu, K)
-        Z = ca.reshape(w[(nx + nu) * K :], nz, K)
-        F, ALG, Lc, G = model.fun.map(K, "serial")(X, U, Z)
+        V = ca.reshape(w, nv, K)
+        X, U, Z = V[:nx, :], V[nx : nx + nu, :], V[nx + nu :, :]
+        self.points = None
+        if derivatives == "blocks":
+            self.points = pointfuns.point_functions(model.fun, compile)
+            fun = self.points.fun
+        elif derivatives == "casadi":
+            fun = model.fun
+        else:
+            raise ValueError(f"unknown derivatives {derivatives!r}")
+        F, ALG, Lc, G = fun.map(K, "serial")(X, U, Z)
         h = tau_f / N
 
         def cols(M, j):
@@ -153,28 +172,70 @@ class Transcription:
         qw = np.zeros(K)
         for k in range(N):
             qw[k * m : k * m + m + 1] += table.weights
+        self._qw = qw
         J = h * ca.mtimes(Lc, ca.DM(qw))
         g = [*defects, ca.vec(ALG), ca.vec(G)]
         lbg = [np.zeros(L.rows * nx * N), np.zeros(nalg * K), np.tile(model.g_lb, K),
                ]
         ubg = [np.zeros(L.rows * nx * N), np.zeros(nalg * K), np.tile(model.g_ub, K)]
+        self._c0 = None
         if 0 not in table.control_points:
             cp = list(table.control_points)
             ell = lagrange_matrix(table.c[cp], 0.0).ravel()
+            self._c0 = (cp, ell)
             g.append(U[:, 0] - sum(ell[i] * U[:, cp[i]] for i in range(len(cp))))
             lbg.append(np.zeros(nu))
             ubg.append(np.zeros(nu))
         self.lbg = np.concatenate(lbg)
         self.ubg = np.concatenate(ubg)
-        nlp = {"x": w, "p": tau_f, "f": J, "g": ca.vertcat(*g)}
+        g = ca.vertcat(*g)
+        nlp = {"x": w, "p": tau_f, "f": J, "g": g}
         self._nlp = nlp
-        self._expand = expand
+        self._expand = expand and derivatives == "casadi"
+        self._derivative_opts = {}
+        if self.points is not None:
+            self._derivative_opts = self._block_derivatives(w, tau_f, X, U, Z, J, g)
         self._ipopt = dict(ipopt)
         self._solvers: dict[bool, ca.Function] = {}
-        self._cache_key = cache_key
+        self._cache_key = cache_key if derivatives == "casadi" else None
         self.points_local = table.c
         self._solver(False)
         self.build_s = time.perf_counter() - t0
+
+    def _block_derivatives(self, w, tau_f, X, U, Z, J, g) -> dict:
+        """nlpsol options grad_f, jac_g, hess_lag assembled from the mapped point
+        functions (see ``assembly.py``)."""
+        L, pf = self.layout, self.points
+        K, nv, N = L.K, L.nv, L.N
+        h = tau_f / N
+        Jf, Jalg, Jg = pf.jac.map(K, "serial")(X, U, Z)
+        gL = pf.grad.map(K, "serial")(X, U, Z)
+        grad = h * ca.DM(np.repeat(self._qw, nv)) * ca.vec(ca.densify(gL))
+        src = ca.vertcat(*(ca.sparsity_cast(M, ca.Sparsity.dense(M.nnz(), 1))
+                           for M in (Jf, Jalg, Jg)), ca.DM.ones(1))
+        A1, Ah, sp_jac = assembly.jacobian_maps(
+            L, self.table, [pf.jac.sparsity_out(i) for i in range(3)], self._c0)
+        jac_nz = ca.mtimes(A1, src) + h * ca.mtimes(Ah, src)
+        jac = ca.MX(sp_jac, jac_nz) if sp_jac.nnz() else ca.MX(sp_jac)
+        lam_f = ca.MX.sym("lam_f")
+        lam_g = ca.MX.sym("lam_g", g.shape[0])
+        nd = L.rows * L.nx * N
+        Mmu = assembly.force_weights(L, self.table)
+        MU = ca.reshape(-h * ca.mtimes(Mmu, lam_g[:nd]), L.nx, K)
+        LA = ca.reshape(lam_g[nd : nd + L.nalg * K], L.nalg, K)
+        LG = ca.reshape(lam_g[nd + L.nalg * K : nd + (L.nalg + L.ng) * K], L.ng, K)
+        SL = lam_f * h * ca.DM(self._qw).T
+        Hb = pf.hess.map(K, "serial")(X, U, Z, SL, MU, LA, LG)
+        sp_h = assembly.block_diagonal(pf.hess.sparsity_out(0), K)
+        H = ca.sparsity_cast(Hb, sp_h) if sp_h.nnz() else ca.MX(sp_h)
+        names = (["x", "p"], ["x", "p", "lam_f", "lam_g"])
+        return {
+            "grad_f": ca.Function("grad_f", [w, tau_f], [J, grad], names[0],
+                                  ["f", "grad_f_x"]),
+            "jac_g": ca.Function("jac_g", [w, tau_f], [g, jac], names[0], ["g", "jac_g_x"]),
+            "hess_lag": ca.Function("hess_lag", [w, tau_f, lam_f, lam_g], [H], names[1],
+                                    ["triu_hess_gamma_x_x"]),
+        }
 
     def _solver(self, warm: bool) -> ca.Function:
         if warm not in self._solvers and self._cache_key is not None:
@@ -196,7 +257,8 @@ class Transcription:
             self._solvers[warm] = ca.nlpsol(
                 "collocation", "ipopt", self._nlp,
                 {"ipopt": opts, "expand": self._expand, "error_on_fail": False,
-                 "print_time": False},
+                 "print_time": False, **self._derivative_opts,
+                 **({"calc_lam_p": False} if self.points is not None else {})},
             )
             if self._cache_key is not None:
                 diskcache.save((self._cache_key, warm), self._solvers[warm])
