@@ -5,6 +5,7 @@ Two methods A and B on table1 (paper E = 70.6 J) and table2 (121.5 J); B fails t
 
 from __future__ import annotations
 
+import importlib.util
 import math
 
 import pandas as pd
@@ -98,7 +99,8 @@ def test_results_roundtrip_keeps_the_fixed_types(results, tmp_path):
     write_results(tmp_path, results)
     back = read_results(tmp_path)
     pd.testing.assert_frame_equal(back, results)
-    assert (tmp_path / "results.parquet").exists()
+    has_pyarrow = importlib.util.find_spec("pyarrow") is not None  # the 'parquet' extra
+    assert (tmp_path / "results.parquet").exists() == has_pyarrow
     assert not list(tmp_path.glob(".results*"))  # no temporary file left behind
 
 
