@@ -244,7 +244,7 @@ def _result(problem, options, tr: Transcription, tau_f, tau, outs: list[IpoptOut
         "objective": out.objective,
         "inf_pr": last.get("inf_pr", float("nan")),
         "inf_du": last.get("inf_du", float("nan")),
-        "build_s": tr.build_s if built else 0.0,
+        "build_s": tr.build_s if built or tr.built_at >= t_start else 0.0,
         "setup_s": setup_s,
         "solve_s": extra_solve_s + sum(o.solve_s for o in outs),
         "total_s": time.perf_counter() - t_start,

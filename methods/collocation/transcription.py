@@ -200,7 +200,8 @@ class Transcription:
         self._cache_key = cache_key if derivatives == "casadi" else None
         self.points_local = table.c
         self._solver(False)
-        self.build_s = time.perf_counter() - t0
+        self.built_at = time.perf_counter()
+        self.build_s = self.built_at - t0
 
     def _block_derivatives(self, w, tau_f, X, U, Z, J, g) -> dict:
         """nlpsol options grad_f, jac_g, hess_lag assembled from the mapped point
