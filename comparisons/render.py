@@ -26,7 +26,7 @@ LATEX_NAMES = {
     "single_support_pct": r"$P$ (\%)", "max_violation": "max viol.",
     "dyn_consistency": "dyn. cons. (m)", "success_pct": r"success (\%)",
     "energy": "energy", "setup_s": "setup", "solve_s": "solve", "iterations": "iter.",
-    "total_s": "time (s)",
+    "total_s": "time (s)", "worst_constraint": "worst",
 }
 
 

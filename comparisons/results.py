@@ -36,6 +36,7 @@ COLUMNS: dict[str, str] = {
     "cost": "float64",
     "cost_penalized": "float64",
     "max_violation": "float64",
+    "worst_constraint": "string",
     "dyn_consistency": "float64",
     "min_N_A": "float64",
     "min_N_B": "float64",
@@ -51,8 +52,9 @@ COLUMNS: dict[str, str] = {
     "commit": "string",
 }
 """Column -> pandas dtype. method is the suite label, solver the registry name;
-peak_torque is the largest over the active joints (N m); message is the first line of a
-failure's reason."""
+peak_torque is the largest over the active joints (N m); worst_constraint is the
+evaluator's constraint family of max_violation ('' when every constraint is met); message is
+the first line of a failure's reason."""
 
 CSV_NAME, PARQUET_NAME = "results.csv", "results.parquet"
 
@@ -116,6 +118,9 @@ def make_row(
         for key in ("energy_J", "cost", "cost_penalized", "max_violation", "dyn_consistency",
                     "min_N_A", "min_N_B", "mean_speed_kmh", "single_support_pct"):
             row[key] = _num(getattr(ev, key, math.nan))
+        worst = max((ev.violations or {}).items(), key=lambda kv: _num(kv[1]),
+                    default=("", 0.0))
+        row["worst_constraint"] = worst[0] if _num(worst[1]) > 0 else ""
         peaks = [abs(_num(v)) for v in (ev.peak_torque or ())]
         row["peak_torque"] = max(peaks) if peaks else math.nan
     elif "objective" in st:

@@ -28,7 +28,8 @@ def reproduction_table(df: pd.DataFrame, scenario: str) -> pd.DataFrame:
 
     Rows: 'paper', then each method. Columns: success, energy_J, dE_pct (relative
     difference to the paper's energy, %), mean_speed_kmh, single_support_pct,
-    max_violation, total_s (wall time of the run, s).
+    max_violation with worst_constraint (its constraint family), total_s (wall time of the
+    run, s).
     """
     rows = df[df["scenario"] == scenario]
     if rows.empty:
@@ -38,7 +39,7 @@ def reproduction_table(df: pd.DataFrame, scenario: str) -> pd.DataFrame:
     out = [{"method": "paper", "success": pd.NA, "energy_J": paper_E, "dE_pct": np.nan,
             "mean_speed_kmh": float(first["paper_mean_speed_kmh"]),
             "single_support_pct": float(first["paper_single_support_pct"]),
-            "max_violation": np.nan, "total_s": np.nan}]
+            "max_violation": np.nan, "worst_constraint": "", "total_s": np.nan}]
     for _, r in rows.iterrows():
         E = float(r["energy_J"])
         out.append({"method": r["method"], "success": bool(r["success"]), "energy_J": E,
@@ -46,6 +47,8 @@ def reproduction_table(df: pd.DataFrame, scenario: str) -> pd.DataFrame:
                     "mean_speed_kmh": float(r["mean_speed_kmh"]),
                     "single_support_pct": float(r["single_support_pct"]),
                     "max_violation": float(r["max_violation"]),
+                    "worst_constraint": "" if pd.isna(r["worst_constraint"])
+                    else str(r["worst_constraint"]),
                     "total_s": float(r["total_s"])})
     table = pd.DataFrame(out).set_index("method")
     table["success"] = table["success"].astype("boolean")

@@ -78,6 +78,9 @@ def test_smoke_suite_end_to_end(tmp_path, capsys):
     log = read(out / row["log"])
     for key, value in recomputed_from_log(log, tmp_path).items():
         assert row[key] == pytest.approx(value, rel=1e-9, abs=1e-12), key
+    families = log.metadata["evaluation"]["violations"]
+    worst = max(families, key=families.get)
+    assert row["worst_constraint"] == (worst if families[worst] > 0 else "")
     assert "[1/1] table1" in capsys.readouterr().out
     assert main(["run", "smoke", "--out", str(out)]) == code  # resumed: nothing to run
     assert "0 to run, 1 already finished" in capsys.readouterr().out
