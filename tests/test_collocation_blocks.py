@@ -53,6 +53,7 @@ def test_block_and_nlpsol_derivatives_give_the_same_iterates():
 
 def test_compiled_point_functions_equal_interpreted(tmp_path, monkeypatch):
     monkeypatch.setenv("GAITBENCH_CACHE", str(tmp_path))
+    monkeypatch.setattr(pointfuns, "_CACHE", {})
     pf = pointfuns.point_functions(point_model(paper_problem("table1"), "hard").fun)
     if not pf.compiled:
         pytest.skip(f"no compiled point functions here: {pf.note}")

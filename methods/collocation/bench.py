@@ -15,6 +15,45 @@ other processes on a shared machine), with the load average printed first:
   steps of a sweep) from the cold solution, same NLP, primal and dual start. Table I's cost
   is steep in L (J = 0.035 at L = 0.51 m, 0.051 at +5 mm, 0.197 at +1 cm, paper HS N = 100),
   so a 1 cm step is not a small perturbation; ``--warm-step 0.01`` shows it.
+
+Measured 2024-12-14 on the shared 2-core machine, load average 2.8-3.5 (other engineers'
+solves running: wall times ~1.3-2x an idle machine; cpu is this process only), derivatives
+'blocks', compiled point functions (one-off compile 0.7 s paper, 1.6 s hard). Cold = build
++ solve, wall median of 3 (1 for N >= 400); warm = step +1 mm. 'hard' cold includes its
+homotopy (paper solve, then 4 hard solves).
+
+    form  scheme     N    cold s  (cpu)   build   it  ms/it        J   warm s (cpu)  it
+    paper trap      25    0.280  (0.166)  0.015   38    4.3  0.070772   0.020 (0.012)  3
+    paper trap      50    0.282  (0.212)  0.015   29    7.1  0.070075   0.018 (0.018)  3
+    paper trap     100    0.409  (0.290)  0.035   27   13.4  0.069722   0.054 (0.034)  4
+    paper trap     200    1.221  (0.853)  0.035   33   27.3  0.069643   0.098 (0.074)  4
+    paper trap     400    1.320  (0.866)  0.095   18   57.7  0.069619   0.208 (0.148)  4
+    paper trap    1000    5.471  (3.368)  0.272   16  300.3  0.069613   1.025 (0.656)  3
+    paper HS        25    0.297  (0.183)  0.025   31    8.0  0.069481   0.018 (0.018)  3
+    paper HS        50    0.322  (0.262)  0.022   23   12.0  0.069616   0.045 (0.044)  4
+    paper HS       100    0.635  (0.466)  0.097   20   23.9  0.034619   0.093 (0.068)  3
+    paper HS       200    1.957  (1.417)  0.066   33   46.9  0.069611   0.257 (0.188)  4
+    paper HS       400    4.493  (2.837)  0.187   19  219.5  0.069611   0.825 (0.535)  3
+    paper HS      1000   21.755 (15.748)  0.548   55  378.8  0.069580   2.033 (2.030)  5
+    hard  trap      25    0.368  (0.284)  0.028   51    4.5  0.071692   0.033 (0.021)  3
+    hard  trap      50    0.645  (0.457)  0.036   47   11.9  0.075447   0.116 (0.074)  9
+    hard  trap     100    0.796  (0.573)  0.035   42   15.9  0.071081   0.094 (0.066)  3
+    hard  trap     200    4.211  (3.006)  0.051   95   41.7  0.072932   0.377 (0.221)  7
+    hard  trap     400   13.868  (9.882)  0.099  148   91.3  0.073876   0.790 (0.607)  9
+    hard  trap    1000   30.517 (30.423)  0.285  163  182.7  0.087061   2.702 (2.732) 13
+    hard  HS        25    0.558  (0.432)  0.053   50    8.7  0.070759   0.054 (0.047)  4
+    hard  HS        50    1.366  (0.924)  0.068   49   24.6  0.073070   0.224 (0.141)  8
+    hard  HS       100    1.275  (0.872)  0.060   26   39.4  0.034619   0.171 (0.146)  3
+    hard  HS       200   13.899  (9.837)  0.101  148   95.6  0.096591   0.772 (0.764) 10
+    hard  HS       400   19.651 (19.714)  0.200  145  132.4  0.093405   1.441 (1.438) 10
+    hard  HS      1000  113.306 (115.06)  0.472  294  381.2  0.070986  21.994 (19.51) 58
+
+Before (derivatives='casadi', expanded SX): table1 paper HS N = 100 build 3.6 s, solve
+0.55-0.6 s, same 20 iterations and J, same load. Per iteration, IPOPT's own work (MUMPS,
+the adaptive mu oracle) is now most of the time: at N = 100 the NLP functions take ~5 ms
+of ~24 ms per iteration, the Lagrangian Hessian 0.25 ms. Per-iteration time grows about
+linearly up to N = 200-400 and faster beyond (MUMPS; not resolved). Several local minima:
+HS N = 100 finds J = 0.0346, the other meshes 0.0696 (both 'paper' and 'hard').
 """
 
 from __future__ import annotations

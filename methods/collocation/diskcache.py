@@ -1,4 +1,5 @@
-"""On-disk cache of built IPOPT solvers (CasADi serialisation), across processes.
+"""On-disk cache of built IPOPT solvers (CasADi serialisation), across processes, for
+``derivatives='casadi'``; also names the directory of the compiled point functions.
 
 Building a solver (expanding the NLP to SX and deriving its Jacobian and Hessian) is most of
 a cold solve; loading the serialised solver skips it. A file is named by a hash of the NLP's

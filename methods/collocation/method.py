@@ -15,7 +15,10 @@ where contact, torque or state constraints are active it also carries their mult
 so the PMP equations (36)-(40), which know only the penalty, do not reproduce it there.
 
 The transcription of a (problem structure, options structure) pair is built once and
-cached; a re-solve only sets bounds and a starting point and calls IPOPT.
+cached; a re-solve only sets bounds and a starting point and calls IPOPT. IPOPT's
+derivatives are assembled from per-point Jacobians and Hessians (``pointfuns.py``,
+``assembly.py``; compiled C cached on disk), so a build takes tens of milliseconds; the
+figures are in ``bench.py``.
 """
 
 from __future__ import annotations
