@@ -9,6 +9,7 @@ from gaitbench.methods.registry import MethodError
 
 Guess = Literal["continuation", "costate"]
 Globalization = Literal["levenberg-marquardt", "line-search"]
+FirstProblem = Literal["embedding", "neutral"]
 
 
 @dataclass(frozen=True)
@@ -59,6 +60,17 @@ class PMPOptions:
     continuation_start_m: float = 0.10
     """Shortest step length tried for the first problem (paper: about ten centimeters); the
     walk starts at the shortest step >= this whose end postures exist (see ``solver``)."""
+    first_problem: FirstProblem = "embedding"
+    """How the walk's first problem is solved without any outside guess: 'embedding' (the
+    end-state embedding of the passive motion, ``embedding.end_state_embedding``: the
+    motion from x0 with w = 0 is an exact extremal for its own end state, whose target is
+    walked to x_f by pseudo-arclength continuation) or 'neutral' (Newton from
+    ``Problem.initial_guess`` states with its holding torques as costates)."""
+    embedding_eps: float = 0.05
+    """Smoothing eps of the first problem with first_problem='embedding' (the walk then
+    moves eps linearly in s to ``smoothing[0]``)."""
+    embedding_max_steps: int = 120
+    """Pseudo-arclength steps (accepted and rejected) allowed to the embedding."""
     continuation_r_start: float = 1.0
     """Penalty multiplier r of eq. (32) of the first problem; the walk raises it
     geometrically to the scenario's r together with the step length (and obstacle height,
@@ -85,6 +97,12 @@ class PMPOptions:
                 "PMPOptions.globalization must be 'levenberg-marquardt' or 'line-search', "
                 f"got {self.globalization!r}"
             )
+        if self.first_problem not in ("embedding", "neutral"):
+            raise MethodError("PMPOptions.first_problem must be 'embedding' or 'neutral', "
+                              f"got {self.first_problem!r}")
+        if self.embedding_eps < 0 or self.embedding_max_steps < 1:
+            raise MethodError("PMPOptions: need embedding_eps >= 0 and embedding_max_steps >= 1, "
+                              f"got {self.embedding_eps!r}, {self.embedding_max_steps!r}")
         if self.nodes < 1 or self.steps < self.nodes:
             raise MethodError(
                 f"PMPOptions: need 1 <= nodes <= steps, got nodes={self.nodes}, steps={self.steps}"

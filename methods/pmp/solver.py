@@ -36,6 +36,7 @@ from gaitbench.problems.problem import Problem
 from gaitbench.problems.result import Costate, Solution, SolveResult
 
 from .blas import single_threaded_blas
+from .embedding import end_state_embedding
 from .options import PMPOptions
 from .shooting import ShootingProblem, levenberg_marquardt, newton
 from .system import PMPSystem, system_key
@@ -119,6 +120,12 @@ def _short_step(target, L: float, **changes):
                                hip_speed=target.hip_speed * L / target.step_length, **changes)
 
 
+def _eps_at(options: PMPOptions, s: float) -> float:
+    """Smoothing of the walk at s: from the first problem's eps to ``smoothing[0]``."""
+    e0 = options.embedding_eps if options.first_problem == "embedding" else options.smoothing[0]
+    return e0 + s * (options.smoothing[0] - e0)
+
+
 def _scenario_at(target, L0, r0, s):
     pen = target.penalty
     r = math.exp(math.log(r0) + s * (math.log(pen.r) - math.log(r0)))
@@ -149,13 +156,23 @@ def continuation(problem: Problem, options: PMPOptions, history: list[dict], sta
     L0 = _start_length(target, options.continuation_start_m)
     r0 = min(options.continuation_r_start, target.penalty.r)
     stats["continuation_start_m"] = L0
-    eps0 = options.smoothing[0]
     s, ds = 0.0, options.continuation_ds
-    prob = Problem(_scenario_at(target, L0, r0, 0.0))
+    prob = problem if L0 == target.step_length and r0 == target.penalty.r and \
+        not target.obstacle_height else Problem(_scenario_at(target, L0, r0, 0.0))
     sp = shooting_problem(prob, options)
-    out, its = _stages(sp, neutral_unknowns(prob, sp), r0, options, history, "s=0", [eps0])
-    stats["newton_iterations"] += its
     stats["continuation_steps"] = 1
+    if options.first_problem == "embedding":
+        emb = end_state_embedding(sp, [_eps_at(options, 0.0), r0], options.stage_tol,
+                                  options.max_iter, history,
+                                  max_steps=options.embedding_max_steps)
+        out = emb.outcome
+        stats["embedding_steps"] = emb.steps
+        stats["embedding_lambda"] = emb.lam
+        stats["newton_iterations"] += emb.corrector_iterations
+    else:
+        out, its = _stages(sp, neutral_unknowns(prob, sp), r0, options, history, "s=0",
+                           [_eps_at(options, 0.0)])
+        stats["newton_iterations"] += its
     if not out.converged:
         return sp, out
     pts = [(0.0, out.y)]
@@ -174,7 +191,7 @@ def continuation(problem: Problem, options: PMPOptions, history: list[dict], sta
             sp_new = shooting_problem(prob_new, options)
             r_new = sc.penalty.r
             out_new, its = _stages(sp_new, y_pred, r_new, options, history, f"s={s_new:.4g}",
-                                   [eps0])
+                                   [_eps_at(options, s_new)])
             stats["newton_iterations"] += its
         except GaitbenchError:
             out_new = None
