@@ -20,13 +20,17 @@ def test_failure_is_a_result_with_ipopt_status():
 
 
 def test_paper_formulation_converges_under_mesh_refinement():
+    """N = 50, 100, 200, each mesh started from the coarser one's solution: the problem has
+    several local minima (cold solves at N = 50 and N = 100 land on different ones), so the
+    refinement must follow one of them for the successive changes to mean anything."""
     problem = paper_problem("table1")
-    J = []
+    J, previous = [], None
     for N in (50, 100, 200):
-        res = run(problem, CollocationOptions(formulation="paper", N=N))
-        assert res.success, res.status
-        J.append(res.stats["objective"])
+        previous = run(problem, CollocationOptions(formulation="paper", N=N), previous)
+        assert previous.success, previous.status
+        J.append(previous.stats["objective"])
     assert abs(J[2] - J[1]) < abs(J[1] - J[0])
+    assert abs(J[2] - J[1]) < 1e-4 * J[2]
 
 
 def test_warm_restart_from_own_solution_is_immediate():
