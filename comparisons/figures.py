@@ -81,13 +81,35 @@ def _cols(df: pd.DataFrame, prefix: str) -> list[str]:
                    .isdigit()), key=lambda c: int(c.rsplit("_", 1)[1]))
 
 
+def obstacle_curve(run: Run) -> tuple[np.ndarray, np.ndarray] | None:
+    """(x, phi(x)) of the obstacle curve (eq. 24) of the scenario file attached to the log;
+    None without an obstacle or when the file cannot be rebuilt."""
+    import tempfile
+
+    from gaitbench.problems import Problem, load_scenario
+
+    try:
+        (name, data), = run.log.attachments.items()
+        with tempfile.TemporaryDirectory() as tmp:
+            path = Path(tmp) / name
+            path.write_bytes(data)
+            problem = Problem(load_scenario(path))
+    except Exception:  # a log without a usable scenario file: the figure goes without it
+        return None
+    if problem.scenario.obstacle_height <= 0.0:
+        return None
+    x = problem.obstacle_start + np.linspace(0.0, problem.obstacle_span, 81)
+    return x, np.array([float(problem.phi(v)) for v in x])
+
+
 def stick_diagram(logs: dict[str, Run], scenario: str):
     """Postures of the step per method, from /biped/state and the model's points; the
-    stance foot (heel A, toe B on the ground) and the obstacle curve's peak are drawn."""
+    stance foot (heel A, toe B on the ground) and the obstacle curve (eq. 24) are drawn."""
     from gaitbench.problems.model import full_model
 
     plt = _plt()
     model = full_model()
+    obstacle = obstacle_curve(next(iter(logs.values())))
     fig, axes = plt.subplots(1, len(logs), figsize=(3.6 * len(logs), 4.2), squeeze=False,
                              sharey=True)
     for ax, (method, run) in zip(axes[0], logs.items(), strict=True):
@@ -108,6 +130,9 @@ def stick_diagram(logs: dict[str, Run], scenario: str):
             ax.plot([O[0, 5], C[0, 0], D[0, 0], O[0, 5]], [O[1, 5], C[1, 0], D[1, 0], O[1, 5]],
                     "-", color=color, lw=1)
         ax.axhline(0.0, color="k", lw=0.8)
+        if obstacle is not None:
+            ax.fill_between(*obstacle, color="C1", alpha=0.4, lw=0, zorder=0)
+            ax.plot(*obstacle, color="C1", lw=1, label="obstacle (eq. 24)")
         ax.set_aspect("equal")
         ev = run.log.metadata.get("evaluation", {})
         energy = ev.get("energy_J")
