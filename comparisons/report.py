@@ -75,6 +75,25 @@ def render(tables: list[tuple[str, str, pd.DataFrame]], fmt: str) -> str:
     return "\n".join(parts)
 
 
+def fill_from_logs(df: pd.DataFrame, directory: str | Path) -> pd.DataFrame:
+    """``df`` with worst_constraint filled in from each run's log where it is missing (a
+    table written before the column existed); rows without a readable log stay as they are.
+    """
+    from gaitbench.logs import LogError, read
+
+    df = df.copy()
+    for i, row in df.iterrows():
+        if not pd.isna(row["worst_constraint"]) or pd.isna(row["log"]) or not row["log"]:
+            continue
+        try:
+            families = read(Path(directory) / row["log"]).metadata["evaluation"]["violations"]
+        except (LogError, KeyError, OSError):
+            continue
+        worst = max(families, key=lambda k: families[k] or 0.0, default="")
+        df.loc[i, "worst_constraint"] = worst if worst and (families[worst] or 0) > 0 else ""
+    return df
+
+
 def report_command(directory: str, fmt: str, output: str | None, out: TextIO) -> int:
     """The ``gaitbench report`` command.
 
@@ -87,7 +106,7 @@ def report_command(directory: str, fmt: str, output: str | None, out: TextIO) ->
         raise UsageError(f"{directory}: no {CSV_NAME} with results (run 'gaitbench run' first)")
     path = Path(directory) / CSV_NAME
     date = dt.datetime.fromtimestamp(path.stat().st_mtime).strftime("%Y-%m-%d %H:%M")
-    tables = build_tables(df, date)
+    tables = build_tables(fill_from_logs(df, directory), date)
     if fmt == "csv":
         if output:
             target = Path(output)

@@ -5,9 +5,11 @@ from the log it points to. Needs the collocation method."""
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from gaitbench.comparisons.cli import main
+from gaitbench.comparisons.report import fill_from_logs
 from gaitbench.comparisons.results import read_results
 from gaitbench.methods import available
 from gaitbench.problems import Problem, load_scenario
@@ -80,7 +82,11 @@ def test_smoke_suite_end_to_end(tmp_path, capsys):
         assert row[key] == pytest.approx(value, rel=1e-9, abs=1e-12), key
     families = log.metadata["evaluation"]["violations"]
     worst = max(families, key=families.get)
-    assert row["worst_constraint"] == (worst if families[worst] > 0 else "")
+    named = row["worst_constraint"] if isinstance(row["worst_constraint"], str) else ""
+    assert named == (worst if families[worst] > 0 else "")  # '' is read back as missing
+    # a table written before worst_constraint existed gets it from the logs
+    blank = df.assign(worst_constraint=pd.NA)
+    assert fill_from_logs(blank, out)["worst_constraint"].tolist() == [named]
     assert "[1/1] table1" in capsys.readouterr().out
     assert main(["run", "smoke", "--out", str(out)]) == code  # resumed: nothing to run
     assert "0 to run, 1 already finished" in capsys.readouterr().out
