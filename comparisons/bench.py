@@ -72,11 +72,37 @@ def run_bench(problem, sizes: list[int], schemes: list[str], formulation: str,
     return pd.DataFrame(rows)
 
 
+def bench_figure(ok: pd.DataFrame, sizes: list[int], schemes: list[str], title: str):
+    """Log-log solve time against N of the successful runs: one colour per scheme, solid
+    cold and dashed warm, the fitted exponent in the legend."""
+    from matplotlib.ticker import NullFormatter, ScalarFormatter
+
+    from .figures import _plt
+
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    for (s, st), g in ok.groupby(["scheme", "start"]):
+        k = fitted_exponent(g["N"], g["solve_s"])
+        ax.loglog(g["N"], g["solve_s"], "o-" if st == "cold" else "s--",
+                  color=f"C{schemes.index(s) % 10}" if s in schemes else None,
+                  label=f"{s}, {st} start (slope {k:.2f})")
+    ax.set_xticks(sorted(sizes))
+    ax.xaxis.set_major_formatter(ScalarFormatter())
+    ax.xaxis.set_minor_formatter(NullFormatter())
+    ax.set_xlabel("mesh size N (intervals)")
+    ax.set_ylabel("solve time (s)")
+    ax.set_title(f"{title}: solve time against N\n"
+                 "(successful runs; slope = fitted exponent of N)", fontsize=10)
+    if not ok.empty:
+        ax.legend(fontsize=7)
+    return fig
+
+
 def bench_command(args, stream: TextIO) -> int:
     """The ``gaitbench bench`` command."""
     from gaitbench.problems import Problem, get_scenario
 
-    from .figures import _plt, save
+    from .figures import save
 
     sizes = parse_list(args.sizes, int, "--sizes")
     schemes = parse_list(args.schemes, str, "--schemes")
@@ -92,18 +118,8 @@ def bench_command(args, stream: TextIO) -> int:
         columns=["scheme", "start", "exponent"],
     )
     fits.to_csv(out / "bench_fit.csv", index=False)
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(5, 4))
-    for (s, st), g in ok.groupby(["scheme", "start"]):
-        k = fitted_exponent(g["N"], g["solve_s"])
-        ax.loglog(g["N"], g["solve_s"], "o-" if st == "cold" else "s--",
-                  label=f"{s} {st} (N^{k:.2f})")
-    ax.set_xlabel("mesh size N")
-    ax.set_ylabel("solve time (s)")
-    ax.set_title(f"{problem.name}: solve time against N")
-    if not ok.empty:
-        ax.legend(fontsize=7)
-    save(fig, out / "bench")
+    save(bench_figure(ok, sizes, schemes, f"{problem.name}, {args.formulation}"),
+         out / "bench")
     print(to_markdown(df.set_index("scheme")), file=stream)
     print(to_markdown(fits.set_index("scheme")), file=stream)
     print(f"wrote {out}/bench.csv, bench_fit.csv, bench.png, bench.pdf", file=stream)
