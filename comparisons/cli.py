@@ -74,7 +74,9 @@ def _add_run(sub) -> None:
         "one row per run to DIR/results.csv (and results.parquet). Finished runs are skipped, "
         "so an interrupted suite resumes where it stopped; a failing run is a row.",
         epilog=f"suites:\n{suites}\n\nmethod labels (LABEL or LABEL:key=value,...):\n{labels}"
-        "\n\nexamples:\n  gaitbench run\n  gaitbench run smoke --out /tmp/smoke\n"
+        "\n\nexamples:\n"
+        "  gaitbench run                 the paper suite: 36 runs, about 25 min on 2 cores\n"
+        "  gaitbench run smoke --out /tmp/smoke\n"
         "  gaitbench run table1 my_step.toml --methods collocation-hard-hs:N=50,pmp\n"
         "  gaitbench run paper --jobs 2\n"
         "  gaitbench run paper --executor dask --scheduler tcp://127.0.0.1:8786\n",
