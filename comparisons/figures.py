@@ -230,9 +230,9 @@ def cost_vs_runtime(df: pd.DataFrame):
                    edgecolors=line.get_facecolor())
     ax.set_xscale("log")
     ax.set_xlabel("total runtime (s)")
-    ax.set_ylabel("cost J (eq. 31)")
+    ax.set_ylabel("cost J (eq. 31, adimensional)")
     ax.legend(fontsize=7)
-    ax.set_title("cost against runtime (hollow: failed)")
+    ax.set_title("cost against runtime, every run of the suite (hollow: failed)", fontsize=10)
     return fig
 
 
