@@ -150,11 +150,18 @@ def _map(df: pd.DataFrame, column: str, title: str, cmap: str):
     from .figures import _plt
 
     plt = _plt()
-    grid = df.pivot_table(index="duration", columns="step_length", values=column,
-                          aggfunc="first")
+    # unstack keeps every cell of the grid: a failed cell is blank, not a missing column
+    grid = (df.drop_duplicates(["duration", "step_length"])
+            .set_index(["duration", "step_length"])[column].astype(float).unstack())
+    values = grid.to_numpy(dtype=float)
     fig, ax = plt.subplots(figsize=(5, 4))
-    im = ax.imshow(grid.to_numpy(dtype=float), origin="lower", aspect="auto", cmap=cmap,
-                   extent=None)
+    im = ax.imshow(values, origin="lower", aspect="auto", cmap=cmap, extent=None)
+    for (i, j), v in np.ndenumerate(values):
+        r, g, b, _ = im.cmap(im.norm(v)) if not np.isnan(v) else (1.0, 1.0, 1.0, 1.0)
+        dark = 0.299 * r + 0.587 * g + 0.114 * b < 0.5
+        text = "failed" if np.isnan(v) or (column == "ok" and v == 0) else \
+            "ok" if column == "ok" else f"{v:.3g}"
+        ax.text(j, i, text, ha="center", va="center", fontsize=8, color="w" if dark else "k")
     ax.set_xticks(range(len(grid.columns)), [f"{v:.3f}" for v in grid.columns], rotation=45)
     ax.set_yticks(range(len(grid.index)), [f"{v:.3f}" for v in grid.index])
     ax.set_xlabel("step length L (m)")
