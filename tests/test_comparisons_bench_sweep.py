@@ -127,3 +127,13 @@ def test_bench_defaults_to_the_issues_mesh_sizes():
 
     args = build_parser().parse_args(["bench"])
     assert [int(v) for v in args.sizes.split(",")] == [25, 50, 100, 200, 400, 1000]
+
+
+def test_a_column_of_failed_cells_stays_on_the_energy_map():
+    from gaitbench.comparisons.sweep import _map
+
+    df = pd.DataFrame({"step_length": [0.4, 0.4, 0.5, 0.5], "duration": [0.3, 0.35, 0.3, 0.35],
+                       "energy_J": [1.0, 2.0, np.nan, np.nan]})
+    ax = _map(df, "energy_J", "E", "viridis").axes[0]
+    assert ax.images[0].get_array().shape == (2, 2)  # rows: durations, columns: lengths
+    assert [t.get_text() for t in ax.texts] == ["1", "failed", "2", "failed"]
