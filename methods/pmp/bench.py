@@ -74,14 +74,19 @@ def hybrid(name: str, jit: bool, repeats: int = 1) -> None:
     print(line, flush=True)
 
 
-def continuation(name: str, jit: bool) -> None:
+def continuation(name: str, jit: bool, start_m: float) -> None:
     """The paper-style walk from a short step: outcome, steps, iterations, time."""
+    import dataclasses
+
     problem = paper_problem(name)
-    res = solve(problem, "pmp", pmp_options(problem, jit, "continuation"), evaluate=False)
+    opts = dataclasses.replace(pmp_options(problem, jit, "continuation"),
+                               continuation_start_m=start_m)
+    res = solve(problem, "pmp", opts, evaluate=False)
     st = res.stats
     print(f"{name:20s} continuation {res.status}: {res.message} start "
           f"{st.get('continuation_start_m', float('nan')):.2f} m, steps "
-          f"{st.get('continuation_steps')}, Newton it {st.get('newton_iterations')}, "
+          f"{st.get('continuation_steps')}, embedding steps {st.get('embedding_steps')}, "
+          f"Newton it {st.get('newton_iterations')}, J_r {st.get('objective', float('nan')):.6f}, "
           f"total {st.get('total_s', float('nan')):.1f} s", flush=True)
 
 
@@ -90,13 +95,15 @@ def main(argv=None) -> None:
     ap.add_argument("--scenarios", nargs="*", default=list(PAPER_SCENARIOS))
     ap.add_argument("--jit", action="store_true", help="compiled shooting maps")
     ap.add_argument("--continuation", action="store_true", help="also time the walk")
+    ap.add_argument("--start-m", type=float, default=0.10,
+                    help="continuation_start_m of the walk (>= step length: no step walk)")
     ap.add_argument("--repeats", type=int, default=1, help="PMP solves timed per scenario")
     a = ap.parse_args(argv)
     for name in a.scenarios:
         hybrid(name, a.jit, a.repeats)
     if a.continuation:
         for name in a.scenarios:
-            continuation(name, a.jit)
+            continuation(name, a.jit, a.start_m)
 
 
 if __name__ == "__main__":

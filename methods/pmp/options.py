@@ -69,6 +69,9 @@ class PMPOptions:
     embedding_eps: float = 0.05
     """Smoothing eps of the first problem with first_problem='embedding' (the walk then
     moves eps linearly in s to ``smoothing[0]``)."""
+    eps_walk_end: float = 0.5
+    """Walk parameter s at which eps reaches ``smoothing[0]`` (eps is walked down while r
+    is still small: at r = 1e5 a change of eps moves the penalised costate too much)."""
     embedding_max_steps: int = 120
     """Pseudo-arclength steps (accepted and rejected) allowed to the embedding."""
     continuation_r_start: float = 1.0
@@ -100,6 +103,9 @@ class PMPOptions:
         if self.first_problem not in ("embedding", "neutral"):
             raise MethodError("PMPOptions.first_problem must be 'embedding' or 'neutral', "
                               f"got {self.first_problem!r}")
+        if not 0 < self.eps_walk_end <= 1:
+            raise MethodError(
+                f"PMPOptions.eps_walk_end must be in (0, 1], got {self.eps_walk_end!r}")
         if self.embedding_eps < 0 or self.embedding_max_steps < 1:
             raise MethodError("PMPOptions: need embedding_eps >= 0 and embedding_max_steps >= 1, "
                               f"got {self.embedding_eps!r}, {self.embedding_max_steps!r}")

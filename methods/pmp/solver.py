@@ -1,25 +1,39 @@
 """The PMP method: guesses, continuation, and the result (paper sections 4.2 and 5).
 
-Continuation (guess='continuation'). The paper starts from a ~10 cm step. Intermediate
-steps keep the scenario's ratio P = hip travel / step length (hip speed scaled with L), so
-that the end-posture rule of ``Problem`` applies along the way. Even so a step shorter than
-about 0.2 m has no end posture (no q1 gives equal reach at 0.10 m; the toe-off posture
-leaves the joint bounds at 0.15 m: ``Problem`` raises), so the walk starts at the shortest
-step length >= ``continuation_start_m``, scanned down from the target in 1 cm steps, for
-which the end postures exist. That first problem is solved with the penalty multiplier
-r = ``continuation_r_start`` and no obstacle, by multiple shooting from the neutral guess
-(``Problem.initial_guess`` states, costates w_p = xi nu u of its holding torques, w_q = 0).
-Then one parameter s in [0, 1] walks the data to the target: step length linearly,
-log r linearly, obstacle height linearly from 0; each solution seeds the next through a
-secant predictor in s. At the target the smoothing schedule is walked to its end.
+Continuation (guess='continuation'), the paper's way, with no outside guess. The paper
+starts from a ~10 cm step. Intermediate steps keep the scenario's ratio P = hip travel /
+step length (hip speed scaled with L), so that the end-posture rule of ``Problem`` applies
+along the way. Even so a step shorter than about 0.2 m has no end posture (no q1 gives
+equal reach at 0.10 m; the toe-off posture leaves the joint bounds at 0.15 m: ``Problem``
+raises), so the walk starts at the shortest step length >= ``continuation_start_m``,
+scanned down from the target in 1 cm steps, for which the end postures exist. The first
+problem has the penalty multiplier r = ``continuation_r_start``, no obstacle and the
+smoothing ``embedding_eps``; it is solved (``first_problem``) either by the end-state
+embedding of the passive motion (``embedding.end_state_embedding``, default: the motion
+from x0 with w = 0, hence u = 0, is an exact extremal for its own end state; its end target
+is walked to x_f by pseudo-arclength continuation, which passes the fold where a plain walk
+in the target stops) or by Newton from the neutral guess (``Problem.initial_guess`` states,
+costates w_p = xi nu u of its holding torques, w_q = 0). Then one parameter s in [0, 1]
+walks the data to the target: step length linearly, log r linearly, obstacle height
+linearly from 0, eps linearly to ``smoothing[0]`` at s = ``eps_walk_end``; each solution
+seeds the next through a secant predictor in s. At the target the smoothing schedule is
+walked to its end.
 
-Status (measured, table1): the first problem of the walk (L = 0.17-0.20 m, r = 1e-3..1)
-does not converge from the neutral guess. Levenberg-Marquardt stagnates at a scaled
-residual of 4e-3 (K = 40) to 2e-2 (K = 10), with or without smoothing eps = 0.3 -> 0, with
-the stance-ankle torque saturated over 40-90 % of the swing and the largest residuals in
-the q1 node matching: likely no motion of that short step meets the torque box with the
-end postures of the hip-travel rule. The hybrid guess (guess='costate') converges on all
-six paper scenarios.
+Status (measured, see ``bench.py --continuation``): the neutral first problem does not
+converge (L = 0.17-0.20 m: Levenberg-Marquardt stagnates at 4e-3..2e-2 with the stance
+ankle saturated over 40-90 % of the swing; at the target length a plain walk in the end
+target from the neutral guess folds back at lambda = 0.22). The embedding converges at
+the target length (``continuation_start_m`` >= the step length: the walk then moves r,
+eps and the obstacle only). Measured (K = 10, 200 RK4 steps, interpreted, 2 loaded
+cores): table1 4 problems / 156 Newton iterations / 26 s, residual 8e-14; table2 4 / 185 /
+67 s, 1e-12; obstacle 20 / 486 / 160 s, 2e-11 (embedding: 38-39 arclength steps each).
+The obstacle step reaches the hybrid path's optimum (J_r 0.119114, equal to 6 digits);
+table1 and table2 reach *different* extremals: J_r = 0.0346 against 0.0696 and 0.0631
+against 0.1189, table1 with the swing knee flexed (q5 = -57 deg at mid-swing instead of
++4 deg); collocation seeded with the table1 one stays there (the same J_r to six digits),
+so it is a second, cheaper local optimum of the same problem, not a shooting artefact.
+With eps walked to 0 only at s = 1 (``eps_walk_end`` = 1) table2 and obstacle stall at
+s = 0.99; lowering eps at r = 1e5 diverges.
 """
 
 from __future__ import annotations
@@ -123,7 +137,8 @@ def _short_step(target, L: float, **changes):
 def _eps_at(options: PMPOptions, s: float) -> float:
     """Smoothing of the walk at s: from the first problem's eps to ``smoothing[0]``."""
     e0 = options.embedding_eps if options.first_problem == "embedding" else options.smoothing[0]
-    return e0 + s * (options.smoothing[0] - e0)
+    a = min(1.0, s / options.eps_walk_end)
+    return e0 + a * (options.smoothing[0] - e0)
 
 
 def _scenario_at(target, L0, r0, s):
