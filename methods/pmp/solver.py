@@ -32,6 +32,10 @@ table1 and table2 reach *different* extremals: J_r = 0.0346 against 0.0696 and 0
 against 0.1189, table1 with the swing knee flexed (q5 = -57 deg at mid-swing instead of
 +4 deg); collocation seeded with the table1 one stays there (the same J_r to six digits),
 so it is a second, cheaper local optimum of the same problem, not a shooting artefact.
+Not converging: the embedding on a short first step (table1 at L0 = 0.17 m and 0.30 m:
+lambda reaches 0.42 / 0.56 in 120 arclength steps), so the paper's walk in the step
+length has no working first problem with our end-posture rule; table3_heel_up at its
+target length (lambda 0.12 in 120 steps); table4/table5 (n = 5, K = 40) not tried.
 With eps walked to 0 only at s = 1 (``eps_walk_end`` = 1) table2 and obstacle stall at
 s = 0.99; lowering eps at r = 1e5 diverges.
 """
