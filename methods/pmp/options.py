@@ -59,7 +59,10 @@ class PMPOptions:
     eps = 0 problem converges in 2-4 iterations from the hybrid guess."""
     continuation_start_m: float = 0.10
     """Shortest step length tried for the first problem (paper: about ten centimeters); the
-    walk starts at the shortest step >= this whose end postures exist (see ``solver``)."""
+    walk starts at the shortest step >= this whose end postures exist (see ``solver``).
+    Measured: no first problem converges at 0.17 or 0.30 m on table1; a value >= the step
+    length (first problem at the target step, the walk in r, eps, obstacle) converges on
+    table1, table2 and obstacle."""
     first_problem: FirstProblem = "embedding"
     """How the walk's first problem is solved without any outside guess: 'embedding' (the
     end-state embedding of the passive motion, ``embedding.end_state_embedding``: the
