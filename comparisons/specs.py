@@ -49,9 +49,11 @@ SPECS: dict[str, MethodLabel] = {
         MethodLabel("pmp", "pmp", {"guess": "costate"}, "collocation-paper",
                     "PMP shooting (paper section 4) from collocation-paper's states and "
                     "multipliers (hybrid guess)"),
-        MethodLabel("pmp-continuation", "pmp", {"guess": "continuation"},
-                    description="PMP shooting from the paper's short-step continuation "
-                    "(section 5), no guess"),
+        MethodLabel("pmp-continuation", "pmp",
+                    {"guess": "continuation", "continuation_start_m": 10.0},
+                    description="PMP shooting with no outside guess: passive-motion "
+                    "embedding, then the paper's walk in r and obstacle height at the target "
+                    "step (no short step has a converging first problem here)"),
         MethodLabel("collocation-paper", "collocation",
                     {"formulation": "paper", "scheme": "hermite-simpson"},
                     description="collocation of the paper's penalised problem (eq. 32), HS"),

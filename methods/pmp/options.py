@@ -27,16 +27,17 @@ class PMPOptions:
     """'continuation': the paper's way, from a short step walked to the target data;
     'costate': the hybrid way, from ``guess.costate`` (and ``guess.solution``) of an earlier
     result, e.g. the collocation multipliers."""
-    nodes: int = 10
-    """K shooting intervals (1 = single shooting; > 1 = multiple shooting with the
+    nodes: int | None = None
+    """K shooting intervals (None: 10 for n = 4 active joints, 40 for n = 5, see below;
+    ``mesh(n)`` resolves it) (1 = single shooting; > 1 = multiple shooting with the
     state-costate z at K - 1 interior nodes as extra unknowns). With the hybrid guess every
     node starts from the collocation states and costates; K = 10 suffices for the n = 4
     scenarios, the n = 5 ones (swing ankle, flexed knee) need K = 40 (shorter intervals
     keep the round-off of the transition matrices below the 1e-9 tolerance)."""
-    steps: int = 200
-    """Total fixed RK4 steps over [0, T / T-bar] (split evenly over the K intervals); the
-    variational equations are the exact derivatives of these steps (AD). 200 for the n = 4
-    scenarios; 400 for the n = 5 ones, where 200 steps do not resolve the entry and exit of
+    steps: int | None = None
+    """Total fixed RK4 steps over [0, T / T-bar] (None: 200 for n = 4, 400 for n = 5), split
+    evenly over the K intervals; the variational equations are the exact derivatives of
+    these steps (AD). 400 for n = 5, where 200 steps do not resolve the entry and exit of
     the stiff penalty (r = 1e5) well enough for Newton to converge."""
     tol: float = 1.0e-9
     """Newton stops when the max-norm of the scaled shooting residual is below this (last
@@ -93,6 +94,17 @@ class PMPOptions:
     extra: dict[str, Any] = field(default_factory=dict)
     """Pass-through options for the CasADi Functions (e.g. {'jit_options': {...}})."""
 
+    def mesh(self, n: int) -> tuple[int, int]:
+        """(K shooting intervals, RK4 steps) for a problem with n active joints."""
+        nodes = self.nodes if self.nodes is not None else (10 if n <= 4 else 40)
+        steps = self.steps if self.steps is not None else (200 if n <= 4 else 400)
+        if nodes < 1 or steps < nodes or steps % nodes:
+            raise MethodError(
+                f"PMPOptions: need 1 <= nodes <= steps with steps a multiple of nodes, got "
+                f"nodes={nodes}, steps={steps}"
+            )
+        return nodes, steps
+
     def __post_init__(self):
         if self.guess not in ("continuation", "costate"):
             raise MethodError(
@@ -112,6 +124,8 @@ class PMPOptions:
         if self.embedding_eps < 0 or self.embedding_max_steps < 1:
             raise MethodError("PMPOptions: need embedding_eps >= 0 and embedding_max_steps >= 1, "
                               f"got {self.embedding_eps!r}, {self.embedding_max_steps!r}")
+        if self.nodes is None or self.steps is None:
+            return
         if self.nodes < 1 or self.steps < self.nodes:
             raise MethodError(
                 f"PMPOptions: need 1 <= nodes <= steps, got nodes={self.nodes}, steps={self.steps}"

@@ -74,10 +74,11 @@ def get_system(problem: Problem, steps_per_interval: int, jit: bool, extra: dict
 
 def shooting_problem(problem: Problem, options: PMPOptions) -> ShootingProblem:
     """The shooting equations of ``problem`` with the options' K and RK4 steps."""
-    sysm = get_system(problem, options.steps // options.nodes, options.jit, options.extra)
+    nodes, steps = options.mesh(problem.n)
+    sysm = get_system(problem, steps // nodes, options.jit, options.extra)
     m = problem.model
     return ShootingProblem(sysm, m.scale_state(problem.x0), m.scale_state(problem.xf),
-                           problem.duration / m.scaling.time, options.nodes)
+                           problem.duration / m.scaling.time, nodes)
 
 
 def neutral_unknowns(problem: Problem, sp: ShootingProblem) -> np.ndarray:
