@@ -9,17 +9,9 @@ import subprocess
 from importlib import metadata
 from pathlib import Path
 
+from gaitbench.logs.provenance import cpu as _cpu
+
 _PACKAGES = ("gaitbench", "casadi", "numpy", "scipy", "pandas", "cvxpy", "osqp", "clarabel")
-
-
-def _cpu() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
 
 
 def _git(root: Path, *args: str) -> str:
