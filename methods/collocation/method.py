@@ -148,13 +148,21 @@ def _start_point(problem, options, tr, tau, lbx, ubx, guess):
     return tr.layout.pack(Xs, U, Z), None, None, start
 
 
-def _run_direct(problem, options, guess, t_start) -> SolveResult:
+def _prepare(problem, options, guess):
+    """The cached NLP, its time grid, the end-state bounds and the starting point."""
     tr, built = transcription(problem, options)
     model = problem.model
     tau_f = problem.duration / model.scaling.time
     tau = tr.times(tau_f)
     lbx, ubx = tr.bounds(model.scale_state(problem.x0), model.scale_state(problem.xf))
     w0, lam_x0, lam_g0, start = _start_point(problem, options, tr, tau, lbx, ubx, guess)
+    return tr, built, tau_f, tau, lbx, ubx, w0, lam_x0, lam_g0, start
+
+
+def _run_direct(problem, options, guess, t_start) -> SolveResult:
+    tr, built, tau_f, tau, lbx, ubx, w0, lam_x0, lam_g0, start = _prepare(
+        problem, options, guess
+    )
     setup_s = time.perf_counter() - t_start
     out = tr.solve(tau_f, lbx, ubx, w0, lam_x0, lam_g0)
     return _result(problem, options, tr, tau_f, tau, [out], setup_s, built, start, t_start)
@@ -178,12 +186,9 @@ def homotopy(problem: Problem, options: CollocationOptions, guess: SolveResult |
         log.append(f"paper {soft.status} {soft.stats['iterations']} it")
         pre_s, pre_it = soft.stats["solve_s"], soft.stats["iterations"]
         guess = soft if soft.solution is not None else None
-    tr, built = transcription(problem, options)
-    model = problem.model
-    tau_f = problem.duration / model.scaling.time
-    tau = tr.times(tau_f)
-    lbx, ubx = tr.bounds(model.scale_state(problem.x0), model.scale_state(problem.xf))
-    w0, lam_x0, lam_g0, start = _start_point(problem, options, tr, tau, lbx, ubx, guess)
+    tr, built, tau_f, tau, lbx, ubx, w0, lam_x0, lam_g0, start = _prepare(
+        problem, options, guess
+    )
     setup_s = time.perf_counter() - t_start - pre_s
     todo = [*options.homotopy_s, 0.0]
     outs, reached, retried = [], math.inf, set()
