@@ -192,6 +192,12 @@ def homotopy(problem: Problem, options: CollocationOptions, guess: SolveResult |
     setup_s = time.perf_counter() - t_start - pre_s
     todo = [*options.homotopy_s, 0.0]
     outs, reached, retried = [], math.inf, set()
+    if options.homotopy_direct_first:
+        out = tr.solve(tau_f, lbx, ubx, w0, lam_x0, lam_g0)
+        outs.append(out)
+        log.append(f"direct {out.stats.get('return_status')} {out.stats.get('iter_count')} it")
+        if out.stats.get("success", False):
+            todo, reached = [], 0.0
     while todo:
         s = todo[0]
         lbg, ubg = tr.path_bounds(None, contact_relaxed_ub(tr.model.g_ub, s))

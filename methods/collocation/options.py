@@ -35,14 +35,22 @@ class CollocationOptions:
     """How the 'hard' formulation is started ('paper' always solves directly).
     'direct': one IPOPT solve from ``guess`` (or the problem's neutral guess).
     'homotopy': the 'paper' formulation on the same mesh first (unless ``guess`` has a
-    solution), then the hard problem with the contact bounds relaxed to N_A, N_B >= -s W
-    (W the weight) for s in ``homotopy_s`` and finally s = 0, each solve warm-starting the
-    next from its primal and dual solution; a failed step is retried once at the geometric
-    mean of the last solved s and the failed one. 'auto': 'direct' when ``guess`` was solved
+    solution), then the hard problem from it (``homotopy_direct_first``); if that fails,
+    the hard problem with the contact bounds relaxed to N_A, N_B >= -s W (W the weight)
+    for s in ``homotopy_s`` and finally s = 0, each solve warm-starting the next from its
+    primal and dual solution; a failed step is retried once at the geometric mean of the
+    last solved s and the failed one. 'auto': 'direct' when ``guess`` was solved
     on the same NLP (a warm re-solve), else 'homotopy'; if 'direct' fails, the homotopy
     is tried from the same guess."""
     homotopy_s: tuple[float, ...] = (1.0, 0.1, 0.01)
     """Contact relaxations s of the 'homotopy' start, decreasing, > 0 (0 is appended)."""
+    homotopy_direct_first: bool = True
+    """'homotopy' start: solve the hard problem (s = 0) straight from the 'paper' solution
+    first and walk ``homotopy_s`` only if that fails. Measured (HS, N = 100, IPOPT
+    iterations paper + hard, direct-first vs the walk 1, 0.1, 0.01, 0): table1 20 + 6 vs
+    20 + 6; table2 34 + 23 vs 34 + 126; obstacle 59 + 23 vs 59 + 62; table5 17 + 98 vs
+    17 + 197, and there a lower optimum (J 0.2772 vs 0.3034). On table3/table4 the direct
+    attempt fails and the walk runs after it (it fails too, at s ~ 0.09)."""
     warm_start: bool = True
     """Start from ``guess`` when one is given: its primal trajectory, and its IPOPT
     multipliers too when it was solved on the same NLP (same structure and mesh)."""
