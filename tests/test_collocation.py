@@ -45,12 +45,13 @@ def test_warm_restart_from_own_solution_is_immediate():
 
 
 _HARD_FAILS = {
-    "table3_heel_up": "measured: from the paper solution (min N_B = -263 N) the contact "
-    "homotopy solves N >= -0.1 W, then IPOPT reports Infeasible_Problem_Detected at "
-    "s = 0.03, 0.01 and 0 (400-800 iterations, 30-55 s each)",
-    "table4_swing_ankle": "measured: the homotopy solves s = 1, 0.3, 0.1 (J 0.33 -> 0.82) and "
-    "stalls below; a walk from table1's step data to table4's in this structure solves 0, "
-    "25, 50, 75 % with J 0.034, 0.084, 0.24, 0.80; at 100 % no convergence in 3 min (stopped)",
+    "table3_heel_up": "measured: with Q_max = 150 N m the contact homotopy N >= -s W stops "
+    "at s = 0.09 (IPOPT Infeasible_Problem_Detected below), the stance hip at 150 N m over "
+    "94 % of the swing; with every Q_max = 400 N m it solves (hips and swing knee at 400 N m, "
+    "E = 1513 J), at 300 N m it stops at s = 0.006 (bench.py --torque-limits)",
+    "table4_swing_ankle": "measured: with Q_max = 150 N m the homotopy stops at s = 0.075; "
+    "with every Q_max = 300 N m the problem solves (stance ankle and both hips at 300 N m, "
+    "E = 1031 J), at 250 N m it stops at s = 0.003 (bench.py --torque-limits)",
 }
 """Paper scenarios 'hard' does not solve yet (run=False: each failure costs minutes)."""
 
@@ -69,3 +70,21 @@ def test_hard_hermite_simpson_meets_every_constraint(name):
     assert res.success, res.message
     assert res.evaluation.max_violation_mesh <= 1e-6
     assert res.evaluation.dyn_consistency <= 1e-3
+
+
+def test_hard_table4_is_feasible_once_the_torque_box_is_wider():
+    """The reason given for table4's xfail above: its end conditions admit a motion with
+    N_A, N_B >= 0 when every |Q_i| may reach 300 N m, so the failure at 150 N m is the
+    torque box's (our unstated choice), not the transcription's."""
+    import dataclasses
+
+    from gaitbench.methods import solve
+    from gaitbench.problems import Problem
+
+    base = paper_problem("table4_swing_ankle")
+    wide = Problem(dataclasses.replace(base.scenario, torque_max=(300.0,) * 6))
+    res = solve(wide, "collocation", CollocationOptions(N=100))
+    assert res.success, res.message
+    assert res.evaluation.max_violation_mesh <= 1e-6
+    assert res.evaluation.dyn_consistency <= 1e-3
+    assert np.abs(res.solution.Q).max() > 150.0  # the wider box is used, not idle

@@ -3,6 +3,8 @@
 
     python -m gaitbench.methods.collocation.bench [--quick] [--energies] [--formulation F]
         [--N 25 50 ...] [--schemes trapezoidal hermite-simpson] [--repeats 3]
+    python -m gaitbench.methods.collocation.bench --torque-limits 150 300 400
+        [--scenarios table3_heel_up table4_swing_ankle]
 
 Prints one line per (formulation, scheme, N). Times are wall-clock seconds on this machine
 (medians over ``--repeats``; cpu = process CPU time of the same solves, less sensitive to
@@ -93,6 +95,24 @@ def energies(formulation: str) -> None:
               f"J {res.stats['objective']:.5f} E {E:7.2f} J  paper {p.scenario.paper.energy_J} J")
 
 
+def torque_limit_line(name: str, limit: float) -> str:
+    """Hard HS N = 100 on scenario ``name`` with every torque limit Q_i^max set to ``limit``
+    (N m): does a contact-feasible motion exist, which torques bind, and its energy.
+
+    A diagnostic of the unstated torque box, not a scenario choice: the scenario files keep
+    their limits (docs/choices.md).
+    """
+    base = paper_problem(name)
+    p = Problem(replace(base.scenario, torque_max=(float(limit),) * len(base.scenario.torque_max)))
+    res = run(p, CollocationOptions(N=100))
+    peak = " ".join(f"{abs(v):5.0f}" for v in
+                    (abs(res.solution.Q).max(axis=0) if res.solution is not None else []))
+    E = _energy(p, res) if res.success else float("nan")
+    return (f"{name:20s} Qmax {limit:6.0f} | {'ok' if res.success else res.status:28s} "
+            f"s reached {res.stats.get('homotopy_s_reached', float('nan')):.3g} "
+            f"it {res.stats['iterations']:5d} | max |Q| per active joint {peak} | E {E:7.1f} J")
+
+
 def compile_time(formulation: str) -> tuple[float, bool]:
     """Seconds to derive and compile the point functions of Table I in an empty cache."""
     fun = point_model(paper_problem("table1"), formulation).fun
@@ -156,7 +176,17 @@ def main(argv=None) -> None:
     ap.add_argument("--warm-step", type=float, default=0.001, help="step length change (m)")
     ap.add_argument("--quick", action="store_true", help="HS N = 100 only, 3 repeats")
     ap.add_argument("--energies", action="store_true", help="also the paper scenarios' E")
+    ap.add_argument("--torque-limits", nargs="+", type=float, metavar="NM",
+                    help="only the torque-box diagnostic: hard HS N = 100 of --scenarios with "
+                    "every Q_i^max set to each value")
+    ap.add_argument("--scenarios", nargs="+", default=["table3_heel_up", "table4_swing_ankle"],
+                    choices=list(PAPER_SCENARIOS), help="scenarios of --torque-limits")
     a = ap.parse_args(argv)
+    if a.torque_limits:
+        for name in a.scenarios:
+            for limit in a.torque_limits:
+                print(torque_limit_line(name, limit), flush=True)
+        return
     if a.quick:
         a.schemes, a.N = ["hermite-simpson"], [100]
     load = os.getloadavg()
