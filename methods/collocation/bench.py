@@ -50,6 +50,30 @@ homotopy (paper solve, then 4 hard solves).
     hard  HS       400   19.651 (19.714)  0.200  145  132.4  0.093405   1.441 (1.438) 10
     hard  HS      1000  113.306 (115.06)  0.472  294  381.2  0.070986  21.994 (19.51) 58
 
+Again after the homotopy start began with a direct hard solve from the paper solution
+(``homotopy_direct_first``, commit a3f138d), Hermite-Simpson only, same machine, load
+average 1.8-2.6 (two other engineers' solves running), wall medians of 3 (1 for N >= 400):
+
+    form  N     cold s (cpu)     build  solve   it  ms/it       J   warm s (cpu)  it
+    paper   50  0.173 (0.173)   0.016  0.138   23    6.0  0.069616  0.030 (0.030)  4
+    paper  100  0.282 (0.282)   0.030  0.264   20   13.2  0.034619  0.047 (0.047)  3
+    paper  200  0.845 (0.832)   0.046  0.769   33   23.3  0.069611  0.171 (0.164)  4
+    paper  400  1.892 (2.053)   0.114  1.703   19   89.6  0.069611  0.313 (0.312)  3
+    paper 1000 15.111 (11.958)  0.285 14.580   55  265.1  0.069580  2.892 (1.997)  5
+    hard    50  0.786 (0.553)   0.044  0.672   44   15.3  0.073070  0.138 (0.105)  8
+    hard   100  0.640 (0.476)   0.039  0.601   26   23.1  0.034619  0.163 (0.089)  3
+    hard   200  9.652 (6.802)   0.131  9.690  150   64.6  0.074855  0.561 (0.561) 12
+    hard   400 17.209 (20.016)  0.134 16.918  152  111.3  0.095429  1.291 (1.288) 11
+    hard  1000 26.222 (23.588)  0.366 25.370   99  256.3  0.070986 36.693 (24.08) 53
+
+Table I hard HS N = 100 against the issue's targets: cold 0.44 s wall / cpu median of 5 at
+load ~1.9 (0.48 cpu above, 0.76 cpu at load 2.6), warm (+1 mm) 0.085 s median of 5.
+Per iteration, hard grows 17x from N = 50 to 1000 (20x the points), about linear; paper
+44x, with a jump between 200 and 400 that A/B runs did not pin down (single-threaded BLAS
+around IPOPT made no measurable difference: 135 vs 139 ms/it at N = 400, 4 alternating
+runs). Totals are not linear in N because IPOPT's iteration count is not constant (hard
+N = 200 and 400 cold take ~150 iterations against 26 at N = 100).
+
 Before (derivatives='casadi', expanded SX): table1 paper HS N = 100 build 3.6 s, solve
 0.55-0.6 s, same 20 iterations and J, same load. Per iteration, IPOPT's own work (MUMPS,
 the adaptive mu oracle) is now most of the time: at N = 100 the NLP functions take ~5 ms
