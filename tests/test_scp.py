@@ -103,14 +103,16 @@ def test_trust_region_rule(rho, accept, factor):
     assert trust_update(rho, 0.5, opt) == (accept, 0.5 * factor)
 
 
-def test_rejected_step_is_not_taken():
+@pytest.mark.parametrize("solver", ["CLARABEL", "OSQP"])
+def test_rejected_step_is_not_taken(solver):
     """On the pendulum swing-up from rest with a large trust region, the first linearisation
     (sin theta ~ theta) is poor: its full step earns well under half the predicted decrease,
     so with rho0 = 0.2 it is rejected; rejected steps leave the reference and shrink the
-    radius."""
+    radius. Plain L1 penalty (virtual_quadratic 0): with the default 10 the quadratic part
+    of the merit is modelled exactly and the first ratio is 0.62 instead of 0.11."""
     mesh = Mesh(_pendulum(), 20)
     opt = SCPOptions(N=20, trust_radius=4.0, trust_max=8.0, max_iter=40, rho0=0.2, rho1=0.25,
-                     rho2=0.7)
+                     rho2=0.7, solver=solver, virtual_quadratic=0.0)
     out = scvx(Subproblem(mesh), np.zeros((21, 2)), np.zeros((21, 1)), opt)
     hist = out.history
     rejected = [i for i, h in enumerate(hist[:-1]) if not h["accepted"]]
@@ -136,7 +138,7 @@ def test_double_integrator_reaches_the_known_optimum(solver):
     for N in (10, 20):
         mesh = Mesh(ocp, N)
         opt = SCPOptions(N=N, trust_radius=4.0, trust_max=64.0, solver=solver,
-                         osqp={"eps_abs": 1e-7, "eps_rel": 1e-7, "max_iter": 200000},
+                         osqp={"max_iter": 200000}, osqp_eps_max=1e-7,
                          feas_tol=1e-6, decrease_tol=1e-10, prox_weight=0.0)
         out = scvx(Subproblem(mesh), np.zeros((N + 1, 2)), np.zeros((N + 1, 1)), opt)
         assert out.converged, out.message
@@ -149,7 +151,8 @@ def test_double_integrator_reaches_the_known_optimum(solver):
     assert errors[1] < 0.6 * errors[0]
 
 
-def test_table1_converges_to_the_ipopt_optimum_of_the_same_mesh():
+@pytest.mark.parametrize("solver", ["CLARABEL", "OSQP"])
+def test_table1_converges_to_the_ipopt_optimum_of_the_same_mesh(solver):
     """Hard Table I on 20 intervals: SCP converges with every constraint imposed at every
     node, the evaluator finds no mesh violation, and the cost is IPOPT's on the same NLP
     from the same start (the issue asks for 1 %)."""
@@ -158,10 +161,36 @@ def test_table1_converges_to_the_ipopt_optimum_of_the_same_mesh():
 
     problem = paper_problem("table1")
     N = 20
-    res = solve(problem, "scp", SCPOptions(N=N))
+    res = solve(problem, "scp", SCPOptions(N=N, solver=solver))
     assert res.success, res.message
     assert res.evaluation.max_violation_mesh < 1e-6
     X0, U0, _ = starting_point(problem, N, None)
     ref = ipopt_reference(subproblem(problem, N).mesh, X0, U0)
     assert ref.success, ref.status
     assert res.stats["objective"] == pytest.approx(ref.cost, rel=1e-2)
+
+
+def test_osqp_is_set_up_once_and_sees_every_bound_change():
+    """Re-solves reuse cvxpy's cached OSQP object (no second set-up), a change of the
+    trust radius alone (only the bounds u change) reaches OSQP, and a re-solve of
+    unchanged data returns the same answer."""
+    mesh = Mesh(_double_integrator(), 10)
+    sub = Subproblem(mesh)
+    X, U = np.zeros((11, 2)), np.zeros((11, 1))
+    X[:, 0] = np.linspace(0.0, 1.0, 11)  # meets both end states
+    settings = {"eps_abs": 1e-9, "eps_rel": 1e-9, "max_iter": 200000, "polishing": True}
+    sub.set_reference(X, U, eta=0.2, lam=1e3)
+    first = sub.solve(settings, "OSQP")
+    osqp_object = sub.problem._solver_cache["OSQP"][0]
+    sub.set_reference(X, U, eta=8.0, lam=1e3)
+    wide = sub.solve(settings, "OSQP")
+    assert sub.problem._solver_cache["OSQP"][0] is osqp_object
+    assert not sub.problem.solver_stats.setup_time
+    # eta = 0.2 binds (the optimum has u = 6 - 12 t), eta = 8 does not: the dynamics
+    # (linear here) are then met without virtual control (lambda above the multipliers).
+    assert np.abs(first.U - U).max() == pytest.approx(0.2, abs=1e-6)
+    assert np.abs(mesh.defects(first.X, first.U)).max() > 1e-2
+    assert 1.0 < np.abs(wide.U - U).max() < 8.0 - 1e-3
+    assert np.abs(mesh.defects(wide.X, wide.U)).max() < 1e-6
+    again = sub.solve(settings, "OSQP")
+    np.testing.assert_allclose(again.X, wide.X, atol=1e-6)

@@ -9,13 +9,14 @@ QPSolver = Literal["OSQP", "CLARABEL"]
 
 
 def _default_osqp() -> dict[str, Any]:
-    return {"eps_abs": 1e-7, "eps_rel": 1e-7, "max_iter": 200000, "polishing": True}
+    return {"max_iter": 200000, "polishing": True}
 
 
 @dataclass(frozen=True)
 class SCPOptions:
     """SCvx successive convexification on a trapezoidal mesh; convex subproblems solved
-    through cvxpy by Clarabel (default) or OSQP (see ``solver``).
+    through cvxpy by Clarabel (default) or OSQP (see ``solver``; OSQP measured 6-12x
+    slower).
 
     Variables are in the paper's scaled units (eq. 14-15): the trust region is an
     infinity-norm box on the scaled state and normalised torque.
@@ -47,6 +48,18 @@ class SCPOptions:
     """lambda of the exact L1 penalty on virtual control and constraint buffers. It must
     exceed the multipliers (O(0.1-1) here: the cost is O(0.1)); larger values make the
     penalised cost so curved that accepted steps stay tiny (1e3: eta ~ 6e-5 on table1)."""
+    virtual_quadratic: float = 10.0
+    """mu_v: the virtual control and buffers are also penalised by mu_v/2 |v|^2 (and the
+    nonlinear merit by mu_v/2 (|d|^2 + |g+|^2)): still an exact penalty (slope lambda at
+    0), and it gives every virtual variable curvature, which ADMM needs. Hard table1,
+    N=20, OSQP eps 1e-6 replaying the 80 subproblems of Clarabel's run (loaded 2-core
+    machine): ADMM iterations per QP ~50,000 with the former pure-L1 form and its abs()
+    epigraph variables; with the split form 0 / 10 / 100 / 1000 give ~2100 / ~970 /
+    ~350 / ~400 (at 10 the first four QPs take 6,000-21,000, the others ~300). Clarabel
+    follows the same path to the same optimum 0.0819659 with 0, 10, 100, 1000 (80-83
+    SCP iterations). OSQP's polishing succeeds on 85 % of the QPs at 10 but on 1 % at
+    100, whose answers are then only eps-accurate: a full OSQP run with 100 ended at the
+    other local optimum 0.0761 (144 iterations)."""
     penalty_growth: float = 10.0
     """lambda <- lambda * penalty_growth at a stationary point that is not feasible."""
     penalty_max: float = 1.0e4
@@ -65,14 +78,46 @@ class SCPOptions:
     1e-7 costs a first-order tail of 40+ iterations with eta ~ 1e-4 for a cost change of
     2e-4 relative (table1 N=20; obstacle N=50 then needs more than 400 iterations)."""
     solver: QPSolver = "CLARABEL"
-    """The QP solver behind cvxpy. Measured on hard table1, N=20, 2-core machine:
-    'CLARABEL' (interior point): 80 SCP iterations, 1037 IP iterations (~13 per QP),
-    2.9 s, cost 0.0819658; 'OSQP' (ADMM, warm-started, eps 1e-7, polishing): 81 SCP
-    iterations, 3.7e6 ADMM iterations (~45,000 per QP, still ~1e-5 off in the QP
-    objective), 245 s, cost 0.0819659 and lambda raised to 1e3 on the way. The L1 exact
-    penalty makes the subproblem LP-like, which ADMM solves slowly; Clarabel is the default."""
+    """The QP solver behind cvxpy, 'CLARABEL' (interior point, default) or 'OSQP' (ADMM,
+    warm-started, polished, eps from ``osqp_eps_*``). Hard scenarios, N=20, from
+    ``problem.initial_guess``, defaults, ``bench`` on a loaded 2-core machine (2-3
+    engineers running; times vary ~2x with the load):
+
+        scenario  solver    SCP it  QP it    QP it/SCP it  QP s  total s  J         J_ipopt
+        table1    CLARABEL    80      1071      13          0.7    1.9   0.0819659 0.0819656
+        table1    OSQP        84    520600    6198         11.8   12.9   0.0819667
+        table2    CLARABEL    64       848      13          0.6    1.5   0.1237210 0.1237209
+        table2    OSQP        60    274925    4582          7.9    8.9   0.1237205
+        obstacle  CLARABEL   292      3696      13          2.6    5.7   0.131674  0.124479
+        obstacle  OSQP       419   2238575    5343         62.4   68.3   0.131675
+
+    Both converge to the same optimum (obstacle: both to a local optimum 5.8 % above
+    IPOPT's); OSQP is 6-12x slower. Before the split virtual control with curvature
+    (``virtual_quadratic``) and bounds without abs() epigraphs, OSQP needed ~45,000 ADMM
+    iterations per QP (245 s on table1). With osqp_eps_min 1e-7 instead of 1e-8 table1
+    takes 248,325 ADMM iterations (8.3 s) but obstacle ends 'infeasible' (defect 1.5e-7
+    > feas_tol, lambda raised to 1e4). Tried on OSQP and not better: fixed rho 1/3/10/30
+    with or without adaptation, alpha 1.0/1.8, sigma 1e-3, scaling 0/3/25/50 (3 helps
+    polishing at virtual_quadratic 100 only), no duality-gap check, step variables
+    (X - Xr) instead of X (10-40x more ADMM iterations: the relative tolerance is then
+    relative to the step), fixed eps 1e-5 (table1 goes to another local optimum,
+    0.0761), fixed eps 1e-6 with the re-solve (537,025 ADMM iterations on table1). ADMM
+    converges slowly on these trajectory QPs even cold-started with no inequality
+    active (21,000 iterations to eps 1e-6 for the third table1 QP), and polishing fails
+    on 20-80 % of them, so Clarabel stays the default."""
     osqp: dict[str, Any] = field(default_factory=_default_osqp)
-    """Settings passed to OSQP through cvxpy (eps_abs, eps_rel, max_iter, polishing, ...)."""
+    """Settings passed to OSQP through cvxpy (max_iter, polishing, rho, scaling, ...);
+    eps_abs and eps_rel are set per solve from ``osqp_eps_*``."""
+    osqp_eps_max: float = 1e-6
+    """OSQP eps_abs = eps_rel far from convergence (1e-5 sends table1 to another local
+    optimum, 0.0761, and 1e-4 makes the first steps wrong: 6 rejections in a row)."""
+    osqp_eps_min: float = 1e-8
+    """OSQP eps near convergence, and of the re-solve that confirms a stopping test on an
+    answer whose polishing failed (feas_tol 1e-7 needs defects below it)."""
+    osqp_eps_decrease: float = 1e-2
+    """eps = clip(osqp_eps_decrease * dL / (1 + |J|), osqp_eps_min, osqp_eps_max), dL the
+    predicted decrease of the last accepted step: the QP error stays a small fraction of
+    the decrease the ratio test measures."""
     clarabel: dict[str, Any] = field(default_factory=dict)
     """Settings passed to Clarabel through cvxpy (tol_gap_abs, tol_feas, max_iter, ...)."""
 
@@ -100,8 +145,14 @@ class SCPOptions:
         if self.penalty_growth <= 1 or self.penalty_max < self.penalty_weight:
             raise ValueError("SCPOptions needs penalty_growth > 1 and "
                              "penalty_max >= penalty_weight")
-        if self.prox_weight < 0:
-            raise ValueError("SCPOptions.prox_weight must be >= 0")
+        if self.prox_weight < 0 or self.virtual_quadratic < 0:
+            raise ValueError("SCPOptions.prox_weight and virtual_quadratic must be >= 0")
+        if not 0 < self.osqp_eps_min <= self.osqp_eps_max or self.osqp_eps_decrease <= 0:
+            raise ValueError("SCPOptions needs 0 < osqp_eps_min <= osqp_eps_max and "
+                             "osqp_eps_decrease > 0")
+        if {"eps_abs", "eps_rel"} & set(self.osqp):
+            raise ValueError("SCPOptions.osqp: eps_abs/eps_rel are set from osqp_eps_max, "
+                             "osqp_eps_min and osqp_eps_decrease")
         for name in ("penalty_weight", "step_tol", "feas_tol", "decrease_tol"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"SCPOptions.{name} must be > 0")

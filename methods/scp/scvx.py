@@ -2,7 +2,10 @@
 
 Penalised nonlinear cost of a trajectory z = (X, U):
     J(z) = cost(U) + lambda (sum |d(z)| + sum max(0, g(z)))
-with d the trapezoidal defects and g the path constraints at the nodes; its convex model
+                   + mu_v/2 (sum d(z)^2 + sum max(0, g(z))^2)
+with d the trapezoidal defects and g the path constraints at the nodes (mu_v =
+``virtual_quadratic``; the quadratic part has zero slope at a feasible point, so J is an
+exact penalty for lambda above the multipliers, as with mu_v = 0); its convex model
 about the reference z_r is the subproblem's objective L(z) (exact at z_r: L(z_r) = J(z_r);
 the optional proximal term is not part of L).
 
@@ -24,6 +27,13 @@ lambda = penalty_max but z_r is not feasible: the virtual control cannot be driv
 what IPOPT reports as Infeasible_Problem_Detected).
 Other failures (success False): max_iter, eta < trust_min, or a subproblem the QP solver
 cannot solve.
+
+Accuracy of the OSQP answers: iteration k solves with eps_abs = eps_rel =
+clip(osqp_eps_decrease * dL_{k-1} / (1 + |J|), osqp_eps_min, osqp_eps_max), dL_{k-1} the
+predicted decrease of the last accepted step (osqp_eps_max first). An answer whose
+polishing failed is only eps-accurate, which can fake stationarity (a dL <= 0) or leave
+a defect of ~eps: before either stopping test is applied to it, the same subproblem is
+solved again at osqp_eps_min (warm-started), and the tests use that answer.
 """
 
 from __future__ import annotations
@@ -53,11 +63,14 @@ class SCvxOutcome:
     message: str
     """Detail on a failure."""
     stats: dict = field(default_factory=dict)
-    """iterations, qp_iterations, canonicalisation_s, osqp_s, qp_wall_s, linearise_s,
+    """iterations, qp_iterations (all solves, re-solves included), qp_resolves (OSQP
+    re-solves at osqp_eps_min), canonicalisation_s, osqp_s, qp_wall_s, linearise_s,
     objective, infeasibility."""
     history: list = field(default_factory=list)
     """One dict per iteration: iter, cost, J_ref, J_new, predicted, virtual_control,
-    trust_radius, penalty_weight, ratio, accepted, step, qp_iterations, qp_status."""
+    trust_radius, penalty_weight, ratio, accepted, step, qp_iterations (re-solve
+    included), qp_status, qp_eps (OSQP eps of the answer used, None for Clarabel),
+    qp_accurate."""
 
 
 def trust_update(rho: float, eta: float, opt: SCPOptions) -> tuple[bool, float]:
@@ -71,13 +84,33 @@ def trust_update(rho: float, eta: float, opt: SCPOptions) -> tuple[bool, float]:
     return True, min(eta * opt.trust_grow, opt.trust_max)
 
 
-def infeasibility(mesh: Mesh, X: np.ndarray, U: np.ndarray) -> tuple[float, float]:
-    """(sum, max) of |defects| and constraint violations g+ of a trajectory."""
+def infeasibility(mesh: Mesh, X: np.ndarray, U: np.ndarray) -> tuple[float, float, float]:
+    """(sum, max, sum of squares) of |defects| and constraint violations g+ of a
+    trajectory."""
     d = np.abs(mesh.defects(X, U))
     g = np.maximum(mesh.constraints(X, U), 0.0)
     total = float(d.sum() + g.sum())
     worst = float(max(d.max(initial=0.0), g.max(initial=0.0)))
-    return total, worst
+    return total, worst, float((d**2).sum() + (g**2).sum())
+
+
+def merit(mesh: Mesh, X: np.ndarray, U: np.ndarray, lam: float, mu_v: float
+          ) -> tuple[float, float]:
+    """(J, max violation) of the module docstring."""
+    total, worst, squares = infeasibility(mesh, X, U)
+    return mesh.cost(U) + lam * total + 0.5 * mu_v * squares, worst
+
+
+def qp_settings(opt: SCPOptions, dl_rel: float | None) -> dict:
+    """Solver settings of one subproblem solve: Clarabel's as given; OSQP's with eps from
+    the relative predicted decrease ``dl_rel`` of the last accepted step (None: eps_min)."""
+    if opt.solver != "OSQP":
+        return dict(opt.clarabel)
+    if dl_rel is None:
+        eps = opt.osqp_eps_min
+    else:
+        eps = min(opt.osqp_eps_max, max(opt.osqp_eps_min, opt.osqp_eps_decrease * dl_rel))
+    return {**opt.osqp, "eps_abs": eps, "eps_rel": eps}
 
 
 def _stationary(worst: float, opt: SCPOptions, why: str) -> tuple[str, str]:
@@ -94,49 +127,61 @@ def scvx(
     sub: Subproblem, X: np.ndarray, U: np.ndarray, opt: SCPOptions
 ) -> SCvxOutcome:
     """Run SCvx from (X, U) (the end nodes are set to the end states first)."""
-    mesh, lam = sub.mesh, opt.penalty_weight
+    mesh, lam, mu_v = sub.mesh, opt.penalty_weight, opt.virtual_quadratic
     X = np.array(X, dtype=float)
     U = np.clip(np.array(U, dtype=float), -mesh.ocp.u_max, mesh.ocp.u_max)
     X[0], X[-1] = mesh.ocp.x_start, mesh.ocp.x_end
     eta = opt.trust_radius
     history: list[dict] = []
-    qp_iters, osqp_s, qp_wall, lin_s, compile_s = 0, 0.0, 0.0, 0.0, 0.0
-    viol, worst = infeasibility(mesh, X, U)
-    J = mesh.cost(U) + lam * viol
+    qp_iters, osqp_s, qp_wall, lin_s, compile_s, resolves = 0, 0.0, 0.0, 0.0, 0.0, 0
+    J, worst = merit(mesh, X, U, lam, mu_v)
+    dl_rel = np.inf
     status, message = "max_iter", f"no convergence in {opt.max_iter} SCP iterations"
     for it in range(opt.max_iter):
         t0 = time.perf_counter()
-        sub.set_reference(X, U, eta, lam, opt.prox_weight)
+        sub.set_reference(X, U, eta, lam, opt.prox_weight, mu_v)
         lin_s += time.perf_counter() - t0
-        settings = opt.osqp if opt.solver == "OSQP" else opt.clarabel
-        qp = sub.solve(settings, opt.solver)
-        qp_iters += qp.iterations
-        osqp_s += qp.osqp_s
-        qp_wall += qp.wall_s
-        compile_s += qp.compile_s
-        # An inexact QP answer is still a candidate step: the ratio test judges it.
+        settings = qp_settings(opt, dl_rel)
+        iters_here = 0
+        for _ in range(2):  # the second pass only re-solves an inexact OSQP answer
+            qp = sub.solve(settings, opt.solver)
+            qp_iters += qp.iterations
+            iters_here += qp.iterations
+            osqp_s += qp.osqp_s
+            qp_wall += qp.wall_s
+            compile_s += qp.compile_s
+            # An inexact QP answer is still a candidate step: the ratio test judges it.
+            if qp.X is None or qp.status not in ("optimal", "optimal_inaccurate", "user_limit"):
+                break
+            dL = J - qp.predicted
+            J_new, worst_new = merit(mesh, qp.X, qp.U, lam, mu_v)
+            step = float(max(np.abs(qp.X - X).max(), np.abs(qp.U - U).max()))
+            small = dL <= opt.decrease_tol * (1.0 + abs(J))
+            tight = qp_settings(opt, None)
+            if (qp.accurate or not (small or step <= opt.step_tol)
+                    or settings.get("eps_abs") == tight.get("eps_abs")):
+                break
+            settings = tight
+            resolves += 1
         if qp.X is None or qp.status not in ("optimal", "optimal_inaccurate", "user_limit"):
-            status, message = "qp_failed", f"iteration {it}: OSQP status {qp.status}"
+            status, message = "qp_failed", f"iteration {it}: {opt.solver} status {qp.status}"
             break
-        dL = J - qp.predicted
-        viol_new, worst_new = infeasibility(mesh, qp.X, qp.U)
-        J_new = mesh.cost(qp.U) + lam * viol_new
-        step = float(max(np.abs(qp.X - X).max(), np.abs(qp.U - U).max()))
         rho = (J - J_new) / dL if dL > 0 else 1.0
-        small = dL <= opt.decrease_tol * (1.0 + abs(J))
         accept, eta_new = (True, eta) if small else trust_update(rho, eta, opt)
         history.append({
             "iter": it, "cost": mesh.cost(qp.U if accept else U), "J_ref": J, "J_new": J_new,
             "predicted": qp.predicted, "virtual_control": float(sub.linear_violation()),
             "trust_radius": eta, "penalty_weight": lam, "ratio": rho,
             "accepted": accept, "step": step,
-            "qp_iterations": qp.iterations, "qp_status": qp.status,
+            "qp_iterations": iters_here, "qp_status": qp.status,
+            "qp_eps": settings.get("eps_abs"), "qp_accurate": qp.accurate,
         })
         why = ""
         if small:
             why = "predicted decrease below tolerance"
         if accept:
             X, U, J, worst = qp.X, qp.U, J_new, worst_new
+            dl_rel = max(dL, 0.0) / (1.0 + abs(J))
             if step <= opt.step_tol:
                 why = "step below tolerance"
         if why:
@@ -146,7 +191,7 @@ def scvx(
             # Stationary but infeasible: lambda may be below the multipliers, so the
             # penalty is not yet exact. Raise it and carry on from the same reference.
             lam = min(lam * opt.penalty_growth, opt.penalty_max)
-            J = mesh.cost(U) + lam * infeasibility(mesh, X, U)[0]
+            J = merit(mesh, X, U, lam, mu_v)[0]
             status, message = "max_iter", f"no convergence in {opt.max_iter} SCP iterations"
         eta = eta_new
         if eta < opt.trust_min:
@@ -164,5 +209,6 @@ def scvx(
         "penalised_objective": J,
         "penalty_weight": lam,
         "infeasibility": worst,
+        "qp_resolves": resolves,
     }
     return SCvxOutcome(X, U, status == "converged", status, message, stats, history)

@@ -3,16 +3,28 @@
 With the reference (Xr, Ur) and its linearisation f ~ c_k + A_k x + B_k u,
 g ~ e_k + G_k x + H_k u (the affine parts c, e absorb f(Xr,Ur) - A Xr - B Ur), solve
 
-    min   sum_k w_k 1/2 u_k' R u_k + lambda (sum |V| + sum S) + mu/2 |(X, U) - (Xr, Ur)|^2
-    s.t.  x_{k+1} - x_k - h/2 (flin_k + flin_{k+1}) = V_k     k = 0..N-1  (virtual control)
-          glin_k <= S_k,  S_k >= 0                           k = 0..N    (virtual buffers)
-          |u_k| <= u_max,  x_0 = x^i,  x_N = x^f
-          |X - Xr| <= eta,  |U - Ur| <= eta                  (infinity-norm trust region)
+    min   sum_k w_k 1/2 u_k' R u_k + lambda sum(Vp + Vn + S) + mu_v/2 |(Vp, Vn, S)|^2
+          + mu/2 |(X, U) - (Xr, Ur)|^2
+    s.t.  x_{k+1} - x_k - h/2 (flin_k + flin_{k+1}) = Vp_k - Vn_k   k = 0..N-1
+          glin_k <= S_k                                          k = 0..N
+          Vp, Vn, S >= 0,  x_0 = x^i,  x_N = x^f
+          Xr - eta <= X <= Xr + eta
+          max(Ur - eta, -u_max) <= U <= min(Ur + eta, u_max)     (trust region and torque box)
 
-Variables X (K, nx), U (K, nu), V (N, nx), S (K, ng). Parameters (cvxpy ``Parameter``,
-so a re-solve only refreshes the OSQP data; the problem is DPP): c (K, nx), the structural
-nonzeros of A (K, nnz_A) and B (K, nnz_B), e (K, ng), those of G and H, Xr, Ur, eta,
-lambda and mu. Each linearised row is sum over nonzeros (i, j) of multiply(A[:, nz], X[:, j]).
+Variables X (K, nx), U (K, nu), the virtual control split in its positive and negative
+parts Vp, Vn (N, nx) and the buffers S (K, ng). At the optimum Vp Vn = 0, so the penalty
+is lambda |V| + mu_v/2 V^2 per entry (and lambda s + mu_v/2 s^2 on the buffers): an
+exact penalty still (its slope at 0 is lambda), with curvature mu_v in every virtual
+variable. That curvature is for OSQP: with the pure L1 penalty and the abs() epigraph
+variables cvxpy adds for it, the subproblem is LP-like in the virtual variables and ADMM
+needed ~50,000 iterations per QP on table1, N=20 (see ``SCPOptions.virtual_quadratic``).
+The bounds are written as bounds (no abs()), so cvxpy adds no epigraph variable at all.
+
+Parameters (cvxpy ``Parameter``, so a re-solve only refreshes the QP data; the problem
+is DPP): c (K, nx), the structural nonzeros of A (K, nnz_A) and B (K, nnz_B), e (K, ng),
+those of G and H, the bounds on X and U, mu Xr and mu Ur (the proximal term is expanded
+as mu/2 |X|^2 - (mu Xr) . X + const, which is DPP), lambda, mu and mu_v. Each linearised
+row is sum over nonzeros (i, j) of multiply(A[:, nz], X[:, j]).
 """
 
 from __future__ import annotations
@@ -46,6 +58,10 @@ class QPOutcome:
     """cvxpy canonicalisation (first solve) or parameter refresh (re-solves) time (s)."""
     wall_s: float
     """Wall time of the cvxpy call, parameter refresh included (s)."""
+    accurate: bool = True
+    """Clarabel (interior point to its tolerances) or an OSQP answer whose polishing
+    succeeded (exact for the guessed active set); False for a plain ADMM answer, accurate
+    only to OSQP's eps."""
 
 
 def _affine(c, coef, entries, Z_list, rows):
@@ -68,33 +84,36 @@ class Subproblem:
         ent = [mesh.entries(i) for i in range(len(mesh.sparsity))]
         self.X = cp.Variable((K, nx), name="X")
         self.U = cp.Variable((K, nu), name="U")
-        self.V = cp.Variable((N, nx), name="V")
-        self.dX = cp.Variable((K, nx), name="dX")  # the step, so that mu * |step|^2 is DPP
-        self.dU = cp.Variable((K, nu), name="dU")
+        self.Vp = cp.Variable((N, nx), nonneg=True, name="Vp")
+        self.Vn = cp.Variable((N, nx), nonneg=True, name="Vn")
         self.c = cp.Parameter((K, nx), name="c")
         self.A = cp.Parameter((K, max(len(ent[0]), 1)), name="A")
         self.B = cp.Parameter((K, max(len(ent[1]), 1)), name="B")
-        self.Xr = cp.Parameter((K, nx), name="Xr")
-        self.Ur = cp.Parameter((K, nu), name="Ur")
-        self.eta = cp.Parameter(nonneg=True, name="eta")
+        self.X_lo = cp.Parameter((K, nx), name="X_lo")
+        self.X_hi = cp.Parameter((K, nx), name="X_hi")
+        self.U_lo = cp.Parameter((K, nu), name="U_lo")
+        self.U_hi = cp.Parameter((K, nu), name="U_hi")
+        self.mu_Xr = cp.Parameter((K, nx), name="mu_Xr")
+        self.mu_Ur = cp.Parameter((K, nu), name="mu_Ur")
         self.lam = cp.Parameter(nonneg=True, name="lambda")
         self.mu = cp.Parameter(nonneg=True, name="mu")
+        self.mu_v = cp.Parameter(nonneg=True, name="mu_v")
         fcols = _affine(self.c, [self.A, self.B], ent[:2], [self.X, self.U], nx)
         F = cp.vstack(fcols).T
         self.defect = self.X[1:] - self.X[:-1] - 0.5 * mesh.h * (F[1:] + F[:-1])
         cons = [
-            self.defect == self.V,
+            self.defect == self.Vp - self.Vn,
             self.X[0] == ocp.x_start,
             self.X[-1] == ocp.x_end,
-            cp.abs(self.U) <= np.tile(ocp.u_max, (K, 1)),
-            self.dX == self.X - self.Xr,
-            self.dU == self.U - self.Ur,
-            cp.abs(self.dX) <= self.eta,
-            cp.abs(self.dU) <= self.eta,
+            self.X >= self.X_lo,
+            self.X <= self.X_hi,
+            self.U >= self.U_lo,
+            self.U <= self.U_hi,
         ]
         W = np.outer(mesh.weights, 0.5 * ocp.R)
         self.cost = cp.sum(cp.multiply(W, cp.square(self.U)))
-        violation = cp.sum(cp.abs(self.V))
+        l1 = cp.sum(self.Vp) + cp.sum(self.Vn)
+        l2 = cp.sum_squares(self.Vp) + cp.sum_squares(self.Vn)
         self.glin = None
         if ng:
             self.S = cp.Variable((K, ng), nonneg=True, name="S")
@@ -104,19 +123,26 @@ class Subproblem:
             gcols = _affine(self.e, [self.G, self.H], ent[2:], [self.X, self.U], ng)
             self.glin = cp.vstack(gcols).T
             cons.append(self.glin <= self.S)
-            violation = violation + cp.sum(self.S)
-        prox = cp.sum_squares(self.dX) + cp.sum_squares(self.dU)
+            l1 = l1 + cp.sum(self.S)
+            l2 = l2 + cp.sum_squares(self.S)
+        # mu/2 |X - Xr|^2 without its constant mu/2 |Xr|^2 (mu * sum_squares(X - Xr) is
+        # a product of parameter expressions, not DPP).
+        prox = (0.5 * self.mu * (cp.sum_squares(self.X) + cp.sum_squares(self.U))
+                - cp.sum(cp.multiply(self.mu_Xr, self.X))
+                - cp.sum(cp.multiply(self.mu_Ur, self.U)))
         self.problem = cp.Problem(
-            cp.Minimize(self.cost + self.lam * violation + 0.5 * self.mu * prox), cons
+            cp.Minimize(self.cost + self.lam * l1 + 0.5 * self.mu_v * l2 + prox), cons
         )
         if not self.problem.is_dpp():
             raise TypeError(f"{ocp.name}: the SCP subproblem is not DPP")
         self.build_s = time.perf_counter() - t0
 
     def set_reference(
-        self, X: np.ndarray, U: np.ndarray, eta: float, lam: float, mu: float = 0.0
+        self, X: np.ndarray, U: np.ndarray, eta: float, lam: float, mu: float = 0.0,
+        mu_v: float = 0.0,
     ) -> None:
-        """Linearise about (X, U) and write every parameter."""
+        """Linearise about (X, U) and write every parameter (trust radius eta, penalty
+        weights lam and mu_v, proximal weight mu)."""
         lin = self.mesh.linearise(X, U)
         ent = [self.mesh.entries(i) for i in range(len(self.mesh.sparsity))]
         f, A, B = lin[:3]
@@ -128,39 +154,55 @@ class Subproblem:
             self.e.value = g - _apply(G, ent[2], X, g.shape[1]) - _apply(H, ent[3], U, g.shape[1])
             self.G.value = _pad(G)
             self.H.value = _pad(H)
-        self.Xr.value = X
-        self.Ur.value = U
-        self.eta.value = eta
+        u_max = self.mesh.ocp.u_max
+        self.X_lo.value = X - eta
+        self.X_hi.value = X + eta
+        self.U_lo.value = np.maximum(U - eta, -u_max)
+        self.U_hi.value = np.minimum(U + eta, u_max)
+        self.mu_Xr.value = mu * X
+        self.mu_Ur.value = mu * U
         self.lam.value = lam
         self.mu.value = mu
+        self.mu_v.value = mu_v
+
+    def violations(self) -> tuple[float, float]:
+        """(sum, sum of squares) of |V| and max(0, glin) at the current variable values,
+        V the linearised defect."""
+        d = self.defect.value
+        gp = np.maximum(self.glin.value, 0.0) if self.glin is not None else np.zeros(0)
+        return float(np.abs(d).sum() + gp.sum()), float((d**2).sum() + (gp**2).sum())
 
     def linear_violation(self) -> float:
         """sum |V| + sum max(0, glin) at the current variable values."""
-        total = float(np.abs(self.defect.value).sum())
-        if self.glin is not None:
-            total += float(np.maximum(self.glin.value, 0.0).sum())
-        return total
+        return self.violations()[0]
 
     def solve(self, settings: dict, solver: str = "OSQP") -> QPOutcome:
-        """Solve with ``solver`` ('OSQP' warm-started from the previous solution, or
-        'CLARABEL') and its ``settings``."""
+        """Solve with ``solver`` ('OSQP' warm-started from the previous solution and
+        reusing its set-up, or 'CLARABEL') and its ``settings``."""
         t0 = time.perf_counter()
         _force_bounds_update(self.problem)
         try:
             self.problem.solve(solver=solver, warm_start=True, **settings)
         except cp.error.SolverError as exc:
             return QPOutcome(f"solver_error: {exc}", None, None, np.inf, 0, 0.0, 0.0,
-                             time.perf_counter() - t0)
+                             time.perf_counter() - t0, False)
         wall = time.perf_counter() - t0
         compile_s = float(getattr(self.problem, "compilation_time", 0.0) or 0.0)
         st = self.problem.solver_stats
         osqp_s = (st.solve_time or 0.0) + (st.setup_time or 0.0)
         status = self.problem.status
+        accurate = True
+        if solver == "OSQP":
+            info = getattr(st.extra_stats, "info", None)
+            accurate = getattr(info, "status_polish", 0) == 1
         if self.X.value is None:
-            return QPOutcome(status, None, None, np.inf, st.num_iters or 0, osqp_s, compile_s, wall)
-        predicted = float(self.cost.value) + float(self.lam.value) * self.linear_violation()
+            return QPOutcome(status, None, None, np.inf, st.num_iters or 0, osqp_s, compile_s,
+                             wall, False)
+        l1, l2 = self.violations()
+        predicted = (float(self.cost.value) + float(self.lam.value) * l1
+                     + 0.5 * float(self.mu_v.value) * l2)
         return QPOutcome(status, self.X.value.copy(), self.U.value.copy(), predicted,
-                         int(st.num_iters or 0), osqp_s, compile_s, wall)
+                         int(st.num_iters or 0), osqp_s, compile_s, wall, accurate)
 
 
 def _apply(coef: np.ndarray, entries, Z: np.ndarray, rows: int) -> np.ndarray:
@@ -176,16 +218,20 @@ def _pad(a: np.ndarray) -> np.ndarray:
 
 
 def _force_bounds_update(problem: cp.Problem) -> None:
-    """Make cvxpy's warm-started OSQP re-solve pass l together with u.
+    """Make cvxpy's warm-started OSQP re-solve pass l and u together.
 
-    cvxpy 1.9 calls ``OSQP.update(u=...)`` alone when only upper bounds changed (a trust
-    radius change), and OSQP 1.1 rejects that call ('Problem data validation') and then
-    silently re-solves the old problem. Updating l and u together is accepted, so the
-    cached l is marked stale.
+    cvxpy 1.9 re-uses the cached OSQP object (no new set-up: only ``OSQP.update`` of the
+    changed q, l, u, Ax; a new Ax is a numeric refactorisation) and calls ``update`` with
+    only the bound vectors that changed. OSQP 1.1 rejects an update of u alone ('Problem
+    data validation' on stderr) and then silently re-solves the old problem: that is a
+    trust-radius change. It rejects l alone too (a re-solve of the same data at another
+    eps: harmless, the old problem is the same, but the error is printed). Both cached
+    vectors are therefore marked stale, so both are always passed.
     """
     cache = getattr(problem, "_solver_cache", None) or {}
     if "OSQP" in cache:
         solver, data, results = cache["OSQP"]
         data = dict(data)
         data["l"] = np.full_like(data["l"], np.nan)
+        data["u"] = np.full_like(data["u"], np.nan)
         cache["OSQP"] = (solver, data, results)
