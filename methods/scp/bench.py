@@ -9,23 +9,33 @@ defects, constraints and cost) from the same start: iterations, time, cost; the 
 cost gap; and, unless disabled, the cost of collocation ``hard`` trapezoidal on N intervals
 through the registry (another engineer's method, run only through its public name).
 
-Measured with the defaults (Clarabel), hard formulation, 2 shared cores, from
-``problem.initial_guess`` (s/it = solve time per iteration; gap = SCP cost / IPOPT - 1):
+Measured with the defaults, hard formulation, N=20 and N=50, from ``problem.initial_guess``, on a
+loaded 2-core machine (other engineers running; times vary ~2x with the load); s/it =
+SCP solve time per iteration; gap = SCP cost / IPOPT - 1:
 
-    scenario  N   SCP it  QP it  s/it   total s  cost      IPOPT it  s/it   s    cost      gap
-    table1    20   80     1037   0.040   3.9     0.081966   44      0.016  0.7  0.081966  +3e-6
-    table2    20   63      842   0.040   3.1     0.123721   39      0.012  0.5  0.123721  +1e-6
-    obstacle  20  288     3707   0.046  14.6     0.131674  122      0.019  2.3  0.124479  +5.8 %
-    table1    50  103     1384   0.079   9.2     0.072466   67      0.031  2.1  0.113744  -36 %
-    table2    50   68      901   0.103   8.1     0.121223   48      0.047  2.2  0.122035  -0.7 %
-    obstacle  50  359     5176   0.100  38.1     0.121778  106      0.039  4.2  0.121114  +0.5 %
+    scenario  solver    SCP it  QP it    s/it   total s  cost      IPOPT it  s    cost      gap
+    table1    CLARABEL    80      1071   0.018    1.9   0.081966   44      0.45 0.081966  +4e-6
+    table1    OSQP        84    520600   0.149   12.9   0.081967   44      0.42 0.081966  +1.4e-5
+    table2    CLARABEL    64       848   0.018    1.5   0.123721   39      0.35 0.123721  +1e-6
+    table2    OSQP        60    274925   0.143    8.9   0.123720   39      0.30 0.123721  -4e-6
+    obstacle  CLARABEL   292      3696   0.018    5.7   0.131674  122      1.06 0.124479  +5.8 %
+    obstacle  OSQP       419   2238575   0.160   68.3   0.131675  122      1.06 0.124479  +5.8 %
 
-Different signs of the gap are different local optima of the same NLP from the same start
-(table1 N=50: SCP's is 36 % cheaper; obstacle N=20: IPOPT's is 5.8 % cheaper). With OSQP
-(eps 1e-7) table1 N=20 converges to the same cost in 81 iterations but 3.7e6 ADMM
-iterations and 245 s (see ``SCPOptions.solver``). table5_flexed_knee N=20: IPOPT 0.27478;
-SCP reaches a feasible 0.27493 but is not converged after 500 iterations, and started from
-IPOPT's solution it drifts to 0.27553 without converging either.
+    table1    CLARABEL    99      1378   0.029    3.4   0.072466   67      1.17 0.113744  -36 %
+    table1    OSQP       129   1182950   0.53    67.8   0.072466                          -36 %
+    table2    CLARABEL    67       908   0.028    2.2   0.121223   48      0.84 0.122035  -0.7 %
+    obstacle  CLARABEL   637      9518   0.033   22.6   0.121115  106      1.99 0.121114  +8e-6
+
+(the first six rows N=20, the last four N=50, Clarabel max_iter 1000). IPOPT takes
+0.009-0.019 s per iteration, so SCP costs ~2x IPOPT per iteration with Clarabel, ~15-30x
+with OSQP, and needs 1.5-6x more iterations. Different signs of the gap are different
+local optima of the same NLP from the same start (obstacle N=20: IPOPT's is 5.8 %
+cheaper; table1 N=50: SCP's is 36 % cheaper, with either QP solver). OSQP is 6-20x
+slower than Clarabel (see ``SCPOptions.solver``). The other scenarios, N=20: Clarabel:
+table5_flexed_knee converges (414 it, 0.274879; IPOPT 0.27478), table3_heel_up and
+table4_swing_ankle stop at max_iter (500 then); OSQP: table3 'infeasible' (342 it, max
+violation 0.011 at lambda 1e4, 100 s), table4 max_iter (500, 36 s), table5 converges
+after 499 it and 568 s to 0.28334 with lambda 1e4 (+3 % above IPOPT).
 """
 
 from __future__ import annotations
@@ -54,7 +64,8 @@ def bench_one(name: str, N: int, solver: str, collocation: bool) -> dict:
     row = {
         "scenario": name, "N": N, "solver": solver,
         "scp_status": res.status, "scp_iter": st.get("iterations"),
-        "qp_iter": st.get("qp_iterations"), "scp_total_s": st.get("total_s", scp_wall),
+        "qp_iter": st.get("qp_iterations"), "qp_resolves": st.get("qp_resolves"),
+        "scp_total_s": st.get("total_s", scp_wall),
         "scp_qp_s": st.get("osqp_s"), "scp_canon_s": st.get("canonicalisation_s"),
         "scp_lin_s": st.get("linearise_s"), "scp_cost": st.get("objective"),
         "ipopt_status": ref.status, "ipopt_iter": ref.stats["iterations"],

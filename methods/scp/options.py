@@ -15,7 +15,7 @@ def _default_osqp() -> dict[str, Any]:
 @dataclass(frozen=True)
 class SCPOptions:
     """SCvx successive convexification on a trapezoidal mesh; convex subproblems solved
-    through cvxpy by Clarabel (default) or OSQP (see ``solver``; OSQP measured 6-12x
+    through cvxpy by Clarabel (default) or OSQP (see ``solver``; OSQP measured 6-20x
     slower).
 
     Variables are in the paper's scaled units (eq. 14-15): the trust region is an
@@ -24,9 +24,11 @@ class SCPOptions:
 
     N: int = 50
     """Mesh intervals (N + 1 uniform nodes, trapezoidal defects)."""
-    max_iter: int = 500
-    """Largest number of SCP iterations (convex subproblems solved). The obstacle scenario
-    needs ~290 at N=20 and ~360 at N=50 with the defaults (Clarabel, 2-core machine)."""
+    max_iter: int = 1000
+    """Largest number of SCP iterations (convex subproblems solved). With the defaults
+    (Clarabel) the obstacle scenario needs 292 at N=20 and 637 at N=50, where it reaches
+    IPOPT's optimum 0.121115 (at 500 it was still descending, 0.121695; the earlier
+    abs() formulation stopped on the decrease test at 359 iterations, 0.121778)."""
     trust_radius: float = 0.5
     """Initial trust radius eta_0 (infinity norm of the step in scaled units)."""
     trust_min: float = 1e-7
@@ -92,25 +94,27 @@ class SCPOptions:
         obstacle  OSQP       419   2238575    5343         62.4   68.3   0.131675
 
     Both converge to the same optimum (obstacle: both to a local optimum 5.8 % above
-    IPOPT's); OSQP is 6-12x slower. Before the split virtual control with curvature
-    (``virtual_quadratic``) and bounds without abs() epigraphs, OSQP needed ~45,000 ADMM
-    iterations per QP (245 s on table1). With osqp_eps_min 1e-7 instead of 1e-8 table1
-    takes 248,325 ADMM iterations (8.3 s) but obstacle ends 'infeasible' (defect 1.5e-7
-    > feas_tol, lambda raised to 1e4). Tried on OSQP and not better: fixed rho 1/3/10/30
-    with or without adaptation, alpha 1.0/1.8, sigma 1e-3, scaling 0/3/25/50 (3 helps
-    polishing at virtual_quadratic 100 only), no duality-gap check, step variables
-    (X - Xr) instead of X (10-40x more ADMM iterations: the relative tolerance is then
-    relative to the step), fixed eps 1e-5 (table1 goes to another local optimum,
-    0.0761), fixed eps 1e-6 with the re-solve (537,025 ADMM iterations on table1). ADMM
-    converges slowly on these trajectory QPs even cold-started with no inequality
-    active (21,000 iterations to eps 1e-6 for the third table1 QP), and polishing fails
-    on 20-80 % of them, so Clarabel stays the default."""
+    IPOPT's); OSQP is 6-12x slower (table1 N=50: 129 iterations, 1,182,950 ADMM
+    iterations, 67.8 s against Clarabel's 99 and 3.4 s, same cost 0.072466).
+    Before the split virtual control with curvature (``virtual_quadratic``) and bounds
+    without abs() epigraphs, OSQP needed ~45,000 ADMM iterations per QP (245 s on
+    table1). With osqp_eps_min 1e-7 instead of 1e-8 table1 takes 248,325 ADMM iterations
+    (8.3 s) but obstacle ends 'infeasible' (defect 1.5e-7 > feas_tol, lambda raised to
+    1e4). Tried on OSQP and not better: fixed rho 1/3/10/30 with or without adaptation,
+    alpha 1.0/1.8, sigma 1e-3, scaling 0/3/25/50 (3 helps polishing at
+    virtual_quadratic 100 only), no duality-gap check, step variables (X - Xr) instead
+    of X (10-40x more ADMM iterations: the relative tolerance is then relative to the
+    step), osqp_eps_max 1e-5 (table1 goes to another local optimum, 0.0761), a fixed eps
+    1e-6 with the re-solve (537,025 ADMM iterations on table1). ADMM converges slowly on
+    these trajectory QPs even cold-started with no inequality active (21,000 iterations
+    to eps 1e-6 for the third table1 QP), and polishing fails on 20-80 % of them, so
+    Clarabel stays the default."""
     osqp: dict[str, Any] = field(default_factory=_default_osqp)
     """Settings passed to OSQP through cvxpy (max_iter, polishing, rho, scaling, ...);
     eps_abs and eps_rel are set per solve from ``osqp_eps_*``."""
     osqp_eps_max: float = 1e-6
-    """OSQP eps_abs = eps_rel far from convergence (1e-5 sends table1 to another local
-    optimum, 0.0761, and 1e-4 makes the first steps wrong: 6 rejections in a row)."""
+    """OSQP eps_abs = eps_rel far from convergence (1e-5 sends table1 N=20 to another
+    local optimum, 0.0761; 1e-4 makes its first steps poor: 6 rejections in a row)."""
     osqp_eps_min: float = 1e-8
     """OSQP eps near convergence, and of the re-solve that confirms a stopping test on an
     answer whose polishing failed (feas_tol 1e-7 needs defects below it)."""
