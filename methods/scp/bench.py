@@ -32,10 +32,12 @@ with OSQP, and needs 1.5-6x more iterations. Different signs of the gap are diff
 local optima of the same NLP from the same start (obstacle N=20: IPOPT's is 5.8 %
 cheaper; table1 N=50: SCP's is 36 % cheaper, with either QP solver). OSQP is 6-20x
 slower than Clarabel (see ``SCPOptions.solver``). The other scenarios, N=20: Clarabel:
-table5_flexed_knee converges (414 it, 0.274879; IPOPT 0.27478), table3_heel_up and
-table4_swing_ankle stop at max_iter (500 then); OSQP: table3 'infeasible' (342 it, max
-violation 0.011 at lambda 1e4, 100 s), table4 max_iter (500, 36 s), table5 converges
-after 499 it and 568 s to 0.28334 with lambda 1e4 (+3 % above IPOPT).
+table5_flexed_knee converges (414 it, 0.274879; IPOPT 0.27478); with max_iter 1000
+table3_heel_up ends 'infeasible' (861 it, max violation 0.011 at lambda 1e4, 18 s) and
+table4_swing_ankle at max_iter (1000 it, 21 s); OSQP (max_iter 500): table3
+'infeasible' (342 it, max violation 0.011 at lambda 1e4, 100 s), table4 max_iter (500,
+36 s), table5 converges after 499 it and 568 s to 0.28334 with lambda 1e4 (+3 % above
+IPOPT).
 """
 
 from __future__ import annotations
