@@ -14,6 +14,7 @@ from gaitbench.methods.collocation import CollocationOptions
 from gaitbench.methods.pmp import PMPOptions
 from gaitbench.methods.pmp.shooting import levenberg_marquardt
 from gaitbench.methods.pmp.solver import costate_unknowns, shooting_problem
+from gaitbench.methods.pmp.system import parameters
 from gaitbench.problems import paper_problem
 
 OPTIONS = PMPOptions(guess="costate", nodes=10, steps=200)
@@ -67,7 +68,7 @@ def test_newton_converges_from_a_perturbed_costate(table1):
     costates perturbed by 2 % of their size at every node (node states kept)."""
     problem, guess, result = table1
     sp = shooting_problem(problem, OPTIONS)
-    par = np.array([0.0, problem.scenario.penalty.r])
+    par = parameters(0.0, problem.scenario.penalty.r)
     y_star = costate_unknowns(problem, sp, result)
     r, _ = sp.residual(y_star, par)
     assert np.max(np.abs(r)) <= 1e-6  # the logged trajectory reproduces the solution

@@ -1,5 +1,6 @@
 """PMP by the paper's way, with no collocation input: the end-state embedding of the
-passive motion for the first problem, then the walk of the data (r, eps) to the target.
+passive motion (or of the neutral guess) for the first problem, with widened torque bounds,
+then the walk of the data (torque-bound scale, eps, r) to the target.
 
 The passive motion (w = 0, hence u = 0 by eq. 39) is an exact extremal for its own end
 state; walking that end state to x_f must end on an extremal of the scenario (boundary
@@ -14,6 +15,7 @@ from gaitbench.methods.collocation import CollocationOptions
 from gaitbench.methods.pmp import PMPOptions
 from gaitbench.methods.pmp.embedding import passive_unknowns
 from gaitbench.methods.pmp.solver import shooting_problem
+from gaitbench.methods.pmp.system import parameters
 from gaitbench.problems import paper_problem
 
 STEPS = 200
@@ -31,7 +33,7 @@ def test_passive_motion_is_an_exact_extremal_of_its_own_end_state():
     """w(0) = 0 gives u = 0 and zero node defects: only the end condition (35) is off."""
     problem = paper_problem("table1")
     sp = shooting_problem(problem, PMPOptions(nodes=10, steps=STEPS))
-    par = np.array([0.05, 1.0])
+    par = parameters(0.05, 1.0)
     y = passive_unknowns(sp, par)
     r, _ = sp.residual(y, par)
     n2 = 2 * problem.n
@@ -57,3 +59,27 @@ def test_collocation_seeded_by_the_paper_path_keeps_its_optimum(table1_paper_pat
                  result, evaluate=False)
     assert coll.success, coll.message
     assert coll.stats["objective"] == pytest.approx(result.stats["objective"], rel=1e-3)
+
+
+@pytest.mark.slow
+def test_heel_up_converges_without_any_guess_to_the_hybrid_extremal():
+    """table3_heel_up, which the paper calls tricky, with no outside guess: the embedding
+    with widened torque bounds (c = 5) from the neutral guess, then the arclength walk in
+    (c, eps, r); it ends on the collocation-paper optimum (J_r within 0.1 %, joints within
+    1e-3 rad), i.e. on the hybrid route's extremal."""
+    problem = paper_problem("table3_heel_up")
+    options = PMPOptions(guess="continuation", embedding_start="neutral",
+                         continuation_start_m=problem.scenario.step_length)
+    result = solve(problem, "pmp", options, evaluate=False)
+    assert result.success, result.message
+    assert result.stats["boundary_residual"] <= 1e-8
+    assert result.stats["walk"] == "arclength"
+    coll = solve(problem, "collocation",
+                 CollocationOptions(formulation="paper", scheme="hermite-simpson", N=200),
+                 evaluate=False)
+    assert coll.success, coll.message
+    assert result.stats["objective"] == pytest.approx(coll.stats["objective"], rel=1e-3)
+    n = problem.n
+    q_coll = np.stack([np.interp(result.solution.t, coll.solution.t, coll.solution.x[:, j])
+                       for j in range(n)], axis=1)
+    assert np.max(np.abs(result.solution.x[:, :n] - q_coll)) <= 1e-3

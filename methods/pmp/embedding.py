@@ -57,12 +57,15 @@ def passive_unknowns(sp: ShootingProblem, par) -> np.ndarray:
 def end_state_embedding(sp: ShootingProblem, par, tol: float, max_iter: int,
                         history: list[dict], label: str = "embedding", ds: float = 0.05,
                         max_steps: int = 120, corrector_tol: float = 1e-7,
-                        corrector_iter: int = 6, min_ds: float = 1e-5) -> EmbeddingOutcome:
-    """Solve the shooting equations of ``sp`` at ``par`` from the passive motion.
+                        corrector_iter: int = 6, min_ds: float = 1e-5,
+                        start: np.ndarray | None = None) -> EmbeddingOutcome:
+    """Solve the shooting equations of ``sp`` at ``par`` from the passive motion (or from
+    ``start``: the same homotopy H(y, lambda) = r(y) - (1 - lambda) r(y_start), a Newton
+    homotopy, then moves the node defects of y_start to 0 as well as the end target).
 
     Args:
         sp: the shooting problem (its xs_f is the final target, lambda = 1).
-        par: (eps, r) of the system.
+        par: (eps, r, c) of the system (``system.parameters``).
         tol: residual tolerance of the final solve at lambda = 1.
         max_iter: Levenberg-Marquardt iterations of that solve.
         history: one row per accepted arclength step is appended (stage, lambda, ...).
@@ -71,12 +74,13 @@ def end_state_embedding(sp: ShootingProblem, par, tol: float, max_iter: int,
         corrector_tol: max-norm of H accepted by a corrector.
         corrector_iter: Newton iterations per corrector before the step is halved.
         min_ds: give up when the step falls below this.
+        start: unknowns y of lambda = 0 (None: ``passive_unknowns``).
 
     Returns:
         The outcome; ``outcome.converged`` says whether lambda = 1 was solved to ``tol``.
     """
     par = np.asarray(par, dtype=float)
-    y0 = passive_unknowns(sp, par)
+    y0 = passive_unknowns(sp, par) if start is None else np.asarray(start, dtype=float)
     N = y0.size
     r0, _ = sp.residual(y0, par)
 
@@ -84,23 +88,70 @@ def end_state_embedding(sp: ShootingProblem, par, tol: float, max_iter: int,
         r, J = sp.residual(v[:N], par)
         return r - (1.0 - v[N]) * r0, np.hstack([J, r0[:, None]])
 
+    path = follow_path(H, np.concatenate([y0, [0.0]]), history, label, float(par[0]), ds,
+                       max_steps, corrector_tol, corrector_iter, min_ds)
+    if path.reason:
+        out = NewtonOutcome(path.v[:N], float("inf"), path.iterations, False,
+                            f"embedding_{path.reason}")
+        return EmbeddingOutcome(out, path.steps, path.iterations, path.lam)
+    out = levenberg_marquardt(sp, path.at_one(), par, tol, max_iter, history,
+                              f"{label} lambda=1")
+    return EmbeddingOutcome(out, path.steps, path.iterations + out.iterations, path.lam)
+
+
+@dataclass(frozen=True)
+class PathOutcome:
+    """Where ``follow_path`` stopped."""
+
+    v_prev: np.ndarray
+    """The last accepted point but one, (y, lambda)."""
+    v: np.ndarray
+    """The last accepted point (lambda >= 1 when ``reason`` is empty)."""
+    steps: int
+    """Arclength steps tried (accepted and rejected)."""
+    iterations: int
+    """Corrector iterations (one H and Jacobian each)."""
+    lam: float
+    """Largest lambda reached."""
+    reason: str
+    """'' (lambda = 1 passed), 'steps' (``max_steps`` used up) or 'step_size'."""
+
+    def at_one(self) -> np.ndarray:
+        """The unknowns y at lambda = 1, interpolated on the last chord."""
+        a = (1.0 - self.v_prev[-1]) / (self.v[-1] - self.v_prev[-1])
+        return self.v_prev[:-1] + a * (self.v[:-1] - self.v_prev[:-1])
+
+
+def follow_path(H, v: np.ndarray, history: list[dict], label: str, eps: float,
+                ds: float = 0.05, max_steps: int = 120, corrector_tol: float = 1e-7,
+                corrector_iter: int = 6, min_ds: float = 1e-5) -> PathOutcome:
+    """Pseudo-arclength continuation (Keller) of H(y, lambda) = 0 from v = (y, lambda)
+    until lambda passes 1.
+
+    H(v) returns (H, [dH/dy, dH/dlambda]). Euler predictor along the unit tangent (its
+    orientation kept by the previous tangent, so turning points in lambda are passed),
+    Newton corrector on H = 0 plus the arclength condition; a failed corrector halves the
+    step, one that needed at most 2 iterations grows it by 1.5. One history row per
+    accepted step (stage ``label``, 'alpha' = lambda, 'step' = arclength step).
+    """
+    N = v.size - 1
+
     def tangent(A, t_prev):
         rhs = np.zeros(N + 1)
         rhs[N] = 1.0
         t = np.linalg.solve(np.vstack([A, t_prev]), rhs)
         return t / np.linalg.norm(t)
 
-    v = np.concatenate([y0, [0.0]])
     t = np.zeros(N + 1)
     t[N] = 1.0
     t = tangent(H(v)[1], t)
     steps = its = 0
-    lam_max = 0.0
+    lam_max = float(v[N])
+    v_prev = v
     while v[N] < 1.0:
         if steps >= max_steps or ds < min_ds:
-            reason = "embedding_steps" if steps >= max_steps else "embedding_step_size"
-            out = NewtonOutcome(v[:N], float("inf"), its, False, reason)
-            return EmbeddingOutcome(out, steps, its, lam_max)
+            reason = "steps" if steps >= max_steps else "step_size"
+            return PathOutcome(v_prev, v, steps, its, lam_max, reason)
         steps += 1
         vp = v + ds * t
         w, ok, res = vp.copy(), False, float("inf")
@@ -127,13 +178,10 @@ def end_state_embedding(sp: ShootingProblem, par, tol: float, max_iter: int,
         except np.linalg.LinAlgError:
             ds *= 0.5
             continue
-        history.append({"stage": label, "eps": float(par[0]), "iter": steps,
+        history.append({"stage": label, "eps": eps, "iter": steps,
                         "residual": res, "step": ds, "alpha": float(w[N])})
         v_prev, v, t = v, w, t_new
         lam_max = max(lam_max, float(v[N]))
         if k <= 2:
             ds *= 1.5
-    a = (1.0 - v_prev[N]) / (v[N] - v_prev[N])  # lambda = 1 on the last chord
-    y1 = v_prev[:N] + a * (v[:N] - v_prev[:N])
-    out = levenberg_marquardt(sp, y1, par, tol, max_iter, history, f"{label} lambda=1")
-    return EmbeddingOutcome(out, steps, its + out.iterations, lam_max)
+    return PathOutcome(v_prev, v, steps, its, lam_max, "")

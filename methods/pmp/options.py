@@ -10,6 +10,8 @@ from gaitbench.methods.registry import MethodError
 Guess = Literal["continuation", "costate"]
 Globalization = Literal["levenberg-marquardt", "line-search"]
 FirstProblem = Literal["embedding", "neutral"]
+Walk = Literal["auto", "natural", "arclength"]
+EmbeddingStart = Literal["passive", "neutral"]
 
 
 @dataclass(frozen=True)
@@ -61,36 +63,72 @@ class PMPOptions:
     continuation_start_m: float = 0.10
     """Shortest step length tried for the first problem (paper: about ten centimeters); the
     walk starts at the shortest step >= this whose end postures exist (see ``solver``).
-    Measured: no first problem converges at 0.17 or 0.30 m on table1; a value >= the step
-    length (first problem at the target step, the walk in r, eps, obstacle) converges on
-    table1, table2 and obstacle."""
+    Measured: no first problem converged at 0.17 or 0.30 m on table1 (with the paper's
+    torque bounds in the first problem; not re-measured with ``embedding_torque_scale``);
+    a value >= the step length (first problem at the target step, the walk in c, r, eps,
+    obstacle) converges on table1, table2, obstacle, table3_heel_up and table5_flexed_knee
+    and fails on table4_swing_ankle (see ``solver``)."""
     first_problem: FirstProblem = "embedding"
     """How the walk's first problem is solved without any outside guess: 'embedding' (the
     end-state embedding of the passive motion, ``embedding.end_state_embedding``: the
     motion from x0 with w = 0 is an exact extremal for its own end state, whose target is
     walked to x_f by pseudo-arclength continuation) or 'neutral' (Newton from
     ``Problem.initial_guess`` states with its holding torques as costates)."""
+    embedding_start: EmbeddingStart = "passive"
+    """Where the embedding starts (lambda = 0): 'passive' (the passive motion from x0,
+    w = 0: zero node defects, only the end target is walked) or 'neutral' (the node states
+    of ``Problem.initial_guess`` with holding-torque costates, ``neutral_unknowns``: a
+    Newton homotopy that also walks the node defects to 0). Measured: 'neutral' takes 26
+    embedding steps on table3_heel_up instead of 224 (the same extremal) but fails on
+    table1 (lambda 0.18 in 400 steps), so 'passive' is the default."""
     embedding_eps: float = 0.05
     """Smoothing eps of the first problem with first_problem='embedding' (the walk then
     moves eps linearly in s to ``smoothing[0]``)."""
+    embedding_torque_scale: float = 5.0
+    """Torque-bound scale c of the first problem with first_problem='embedding': its
+    controls are bounded by |Q_i| <= c Q_max,i (``system.parameters``), and the walk lowers
+    c geometrically to 1 (the paper's bounds) by s = ``torque_walk_end``. With c = 1 the
+    embedding path of table3_heel_up runs into the edge of the reachable set (every
+    control saturated, the costates growing without bound as lambda -> 0.122); with
+    c = 5 it reaches lambda = 1 (see ``solver``)."""
+    torque_walk_end: float = 0.25
+    """Walk parameter s at which the torque-bound scale reaches 1 (see
+    ``embedding_torque_scale``; measured on table3_heel_up with the natural walk: 0.5
+    stalls at s = 0.48, 0.25 gets to s = 0.6-0.83)."""
     eps_walk_end: float = 0.5
     """Walk parameter s at which eps reaches ``smoothing[0]`` (eps is walked down while r
     is still small: at r = 1e5 a change of eps moves the penalised costate too much)."""
-    embedding_max_steps: int = 120
-    """Pseudo-arclength steps (accepted and rejected) allowed to the embedding."""
+    embedding_max_steps: int = 400
+    """Pseudo-arclength steps (accepted and rejected) allowed to the embedding
+    (table3_heel_up takes 224 at ``embedding_torque_scale`` = 5, table5 118)."""
     continuation_r_start: float = 1.0
     """Penalty multiplier r of eq. (32) of the first problem; the walk raises it
     geometrically to the scenario's r together with the step length (and obstacle height,
     raised from 0)."""
+    walk: Walk = "auto"
+    """How the walk s: 0 -> 1 follows its solutions: 'natural' (Newton at s fixed, each
+    solution seeding the next by a secant predictor; the increment halved on failure),
+    'arclength' (pseudo-arclength continuation in (y, s), ``embedding.follow_path``, which
+    passes turning points in s; at most ``max_continuation_steps`` arclength steps; dH/ds
+    by a forward difference, so every corrector iteration builds the problems at s and
+    s + 1e-6) or 'auto': 'natural' when an obstacle height is walked (its height is
+    compiled into the system, a new system for each s), 'arclength' otherwise. Measured:
+    the natural walk stalls on table3_heel_up (s = 0.83, Newton stagnating as near a
+    turning point in s), the arclength walk gets through in 46 steps; table5 converges
+    with both (table1, table2 converged with the natural walk at c = 1)."""
     continuation_ds: float = 0.25
     """First increment of the walk parameter s in [0, 1]; halved on failure, grown by 1.5
     after an easy step."""
     continuation_min_ds: float = 1.0 / 128
     """Give up the walk when the increment falls below this."""
-    max_continuation_steps: int = 60
-    """Upper bound on continuation problems solved (successes and retries)."""
+    max_continuation_steps: int = 200
+    """Upper bound on continuation problems solved (successes and retries; arclength
+    steps, accepted and rejected, with walk='arclength'). table3_heel_up takes 46."""
     jit: bool = False
-    """Compile the shooting functions with CasADi's JIT (gcc): slower setup, faster solve."""
+    """Compile the shooting functions with CasADi's JIT (gcc): slower setup, faster solve
+    (measured: one residual and Jacobian 0.21 -> 0.04 s on table3, 0.80 -> 0.25 s on table5;
+    gcc takes ~80 s / ~100 s per scenario once, then ``compiled.cache_dir`` keeps it). In a
+    walk only the systems equal to the target's are compiled."""
     extra: dict[str, Any] = field(default_factory=dict)
     """Pass-through options for the CasADi Functions (e.g. {'jit_options': {...}})."""
 
@@ -115,12 +153,22 @@ class PMPOptions:
                 "PMPOptions.globalization must be 'levenberg-marquardt' or 'line-search', "
                 f"got {self.globalization!r}"
             )
+        if self.embedding_start not in ("passive", "neutral"):
+            raise MethodError("PMPOptions.embedding_start must be 'passive' or 'neutral', "
+                              f"got {self.embedding_start!r}")
+        if self.walk not in ("auto", "natural", "arclength"):
+            raise MethodError("PMPOptions.walk must be 'auto', 'natural' or 'arclength', "
+                              f"got {self.walk!r}")
         if self.first_problem not in ("embedding", "neutral"):
             raise MethodError("PMPOptions.first_problem must be 'embedding' or 'neutral', "
                               f"got {self.first_problem!r}")
-        if not 0 < self.eps_walk_end <= 1:
-            raise MethodError(
-                f"PMPOptions.eps_walk_end must be in (0, 1], got {self.eps_walk_end!r}")
+        for name in ("eps_walk_end", "torque_walk_end"):
+            if not 0 < getattr(self, name) <= 1:
+                raise MethodError(
+                    f"PMPOptions.{name} must be in (0, 1], got {getattr(self, name)!r}")
+        if not self.embedding_torque_scale >= 1.0:
+            raise MethodError("PMPOptions.embedding_torque_scale must be >= 1, got "
+                              f"{self.embedding_torque_scale!r}")
         if self.embedding_eps < 0 or self.embedding_max_steps < 1:
             raise MethodError("PMPOptions: need embedding_eps >= 0 and embedding_max_steps >= 1, "
                               f"got {self.embedding_eps!r}, {self.embedding_max_steps!r}")

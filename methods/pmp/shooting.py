@@ -65,6 +65,16 @@ class ShootingProblem:
             out.append(y[a : a + 2 * n2])
         return out
 
+    def residual_only(self, y: np.ndarray, par) -> np.ndarray:
+        """Residual r(y) without the Jacobian (the RK4 steps only)."""
+        n2, K = 2 * self.n, self.K
+        z = self.nodes(y)
+        t0 = time.perf_counter()
+        ends = [np.array(self.system.flow(z[k], par, self.h)).ravel() for k in range(K)]
+        self.system.integration_s += time.perf_counter() - t0
+        return np.concatenate([*(ends[k] - z[k + 1] for k in range(K - 1)),
+                               ends[-1][:n2] - self.xsf])
+
     def residual(self, y: np.ndarray, par) -> tuple[np.ndarray, np.ndarray]:
         """Residual r(y) and its Jacobian dr/dy."""
         n2, nz, K = 2 * self.n, 4 * self.n, self.K
@@ -146,7 +156,7 @@ def newton(sp: ShootingProblem, y0: np.ndarray, par, tol: float, max_iter: int,
            min_alpha: float, history: list[dict], label: str = "") -> NewtonOutcome:
     """Newton with backtracking on ||r||_2 (Armijo), so that a poor guess cannot diverge.
 
-    Appends one dict per iteration to ``history`` (par = (eps, r)): stage, eps, iter,
+    Appends one dict per iteration to ``history`` (par = ``system.parameters``): stage, eps, iter,
     residual (max-norm before the step), step (max-norm of the accepted step), alpha.
     """
     y = np.array(y0, dtype=float)

@@ -19,25 +19,62 @@ linearly from 0, eps linearly to ``smoothing[0]`` at s = ``eps_walk_end``; each 
 seeds the next through a secant predictor in s. At the target the smoothing schedule is
 walked to its end.
 
-Status (measured, see ``bench.py --continuation``): the neutral first problem does not
-converge (L = 0.17-0.20 m: Levenberg-Marquardt stagnates at 4e-3..2e-2 with the stance
-ankle saturated over 40-90 % of the swing; at the target length a plain walk in the end
-target from the neutral guess folds back at lambda = 0.22). The embedding converges at
-the target length (``continuation_start_m`` >= the step length: the walk then moves r,
-eps and the obstacle only). Measured (K = 10, 200 RK4 steps, interpreted, 2 loaded
-cores): table1 4 problems / 156 Newton iterations / 26 s, residual 8e-14; table2 4 / 185 /
-67 s, 1e-12; obstacle 20 / 486 / 160 s, 2e-11 (embedding: 38-39 arclength steps each).
-The obstacle step reaches the hybrid path's optimum (J_r 0.119114, equal to 6 digits);
-table1 and table2 reach *different* extremals: J_r = 0.0346 against 0.0696 and 0.0631
-against 0.1189, table1 with the swing knee flexed (q5 = -57 deg at mid-swing instead of
-+4 deg); collocation seeded with the table1 one stays there (the same J_r to six digits),
-so it is a second, cheaper local optimum of the same problem, not a shooting artefact.
-Not converging: the embedding on a short first step (table1 at L0 = 0.17 m and 0.30 m:
-lambda reaches 0.42 / 0.56 in 120 arclength steps), so the paper's walk in the step
-length has no working first problem with our end-posture rule; table3_heel_up at its
-target length (lambda 0.12 in 120 steps); table4/table5 (n = 5, K = 40) not tried.
-With eps walked to 0 only at s = 1 (``eps_walk_end`` = 1) table2 and obstacle stall at
-s = 0.99; lowering eps at r = 1e5 diverges.
+The first problem of the walk (``first_problem='embedding'``) has its torque bounds widened
+by ``embedding_torque_scale`` = c (|Q_i| <= c Q_max,i, the control law c Sat(w / (c xi nu)),
+``system.parameters``); the walk lowers c geometrically to 1 by s = ``torque_walk_end``.
+The walk itself (``walk``) is by pseudo-arclength continuation in (y, s) ('arclength',
+``embedding.follow_path``; dH/ds by a forward difference) or, when an obstacle is walked
+(its height is compiled into the system), by the natural walk above ('natural'; 'auto'
+chooses). With ``jit`` only the systems equal to the target's are compiled.
+
+Status (measured at d1d36e2 + this change; 2 cores shared with two other engineers'
+jobs, so times are loaded; "jit": compiled maps from the disk cache, compile excluded
+unless said; J_r of the hybrid route, collocation-paper N = 200 then guess='costate', in
+brackets). Defaults: start at the target step, embedding of the passive motion at c = 5,
+r = 1, eps = 0.05; walk 'auto'.
+
+  scenario        embedding  walk  Newton  time             residual  J_r (hybrid J_r)
+  table1          36         7     150     26.5 s interp.   4e-14     0.034619 (0.069611)
+  table2          37         12    198     38.1 s interp.   7e-12     0.063070 (0.118906)
+  obstacle        37         20 n. 483     157.2 s interp.  2e-11     0.119114 (0.119114)
+  table3_heel_up  224        46    1135    42.1 s jit       5e-12     1.461044 (1.461044)
+  table4          fails in the embedding (below)
+  table5          118        13    525     111.8 s jit      2e-13     0.199178 (0.218010)
+
+(embedding: its arclength steps; walk: the walk's steps, arclength ones, "n.": natural
+walk problems.) The obstacle step reaches the hybrid extremal (joint angles to 1e-12 rad).
+
+table3_heel_up reaches the hybrid route's extremal (joint angles equal to 7.5e-13 rad,
+costates to 1.7e-13 of their size); table1 and table2 reach the second, cheaper extremals
+known before (table1 with the swing knee flexed; collocation seeded with it keeps it);
+table5_flexed_knee (K = 40, 400 steps) reaches another cheaper extremal of the same kind
+(swing knee -57 deg at mid-swing instead of +3 deg; joint angles up to 1.2 rad from the
+hybrid one); with the natural walk it converged too (5 problems, 500 Newton iterations).
+With ``embedding_start='neutral'`` (a Newton homotopy from the neutral guess)
+table3_heel_up needs 26 embedding steps instead of 224 (47 problems, 281 Newton
+iterations, 22 s jit, the same J_r 1.461044), but table1 fails (lambda 0.18 in 400 steps,
+J_r 3e5: the path leaves the tame region), hence 'passive' stays the default.
+
+What fails, and why (measured):
+- table3_heel_up at c = 1 (the paper's bounds in the first problem): the embedding path
+  runs to the edge of the reachable set of the saturated controls (every control
+  saturated, the costates growing to 4e6 as lambda -> 0.122, 120-400 steps). At c = 5 it
+  passes (lambda = 1 in 224 steps). The natural walk then stalls (c reaching 1 at
+  s = 0.5: stalled at s = 0.48; at s = 0.25: stalled at s = 0.60 with increments down to
+  1/128, at s = 0.83 down to 1/1024 in 120 problems, Levenberg-Marquardt stagnating at
+  1e-6..1e-3, as near a turning point in s; not checked which); the arclength walk gets
+  through in 46 steps.
+- table4_swing_ankle (n = 5, K = 40, 400 steps, jit): the passive motion whips the light
+  swing foot round (q6 = 61 rad, ten turns, at t = T), and the end-state embedding from
+  there makes no progress (lambda 3e-4 in 500 steps, 700 s). From the neutral guess
+  (embedding_start='neutral') lambda reaches 0.10 in 400 steps at r = 1 (366 s), 0.65 at
+  r = 100 (328 s) and 0.006 at r = 1000 (700 steps, 489 s). So the no-guess route
+  still fails there: the intermediate trajectories are far from any tame motion (J_r 1e5
+  at r = 1 on the way) and the embedding runs out of steps.
+- A short first step: not re-measured with c = 5 and the arclength walk (at c = 1:
+  table1 at L0 = 0.17 m and 0.30 m, lambda 0.42 / 0.56 in 120 arclength steps).
+- With eps walked to 0 only at s = 1 (``eps_walk_end`` = 1) table2 and obstacle stall at
+  s = 0.99 (natural walk, c = 1); lowering eps at r = 1e5 diverges.
 """
 
 from __future__ import annotations
@@ -54,10 +91,10 @@ from gaitbench.problems.problem import Problem
 from gaitbench.problems.result import Costate, Solution, SolveResult
 
 from .blas import single_threaded_blas
-from .embedding import end_state_embedding
+from .embedding import end_state_embedding, follow_path
 from .options import PMPOptions
 from .shooting import ShootingProblem, levenberg_marquardt, newton
-from .system import PMPSystem, system_key
+from .system import PMPSystem, parameters, system_key
 
 _SYSTEMS: dict[tuple, PMPSystem] = {}
 
@@ -72,10 +109,17 @@ def get_system(problem: Problem, steps_per_interval: int, jit: bool, extra: dict
     return _SYSTEMS[key]
 
 
-def shooting_problem(problem: Problem, options: PMPOptions) -> ShootingProblem:
-    """The shooting equations of ``problem`` with the options' K and RK4 steps."""
+def shooting_problem(problem: Problem, options: PMPOptions,
+                     target: Problem | None = None) -> ShootingProblem:
+    """The shooting equations of ``problem`` with the options' K and RK4 steps.
+
+    With ``target`` (a walk's intermediate problem) the functions are compiled
+    (``options.jit``) only when they are the target's: a walked obstacle height changes
+    the system at every step, and gcc would take ~80 s for each one.
+    """
     nodes, steps = options.mesh(problem.n)
-    sysm = get_system(problem, steps // nodes, options.jit, options.extra)
+    jit = options.jit and (target is None or system_key(problem) == system_key(target))
+    sysm = get_system(problem, steps // nodes, jit, options.extra)
     m = problem.model
     return ShootingProblem(sysm, m.scale_state(problem.x0), m.scale_state(problem.xf),
                            problem.duration / m.scaling.time, nodes)
@@ -113,14 +157,15 @@ def costate_unknowns(problem: Problem, sp: ShootingProblem, guess: SolveResult) 
     return pack(z, problem.n)
 
 
-def _stages(sp, y, r, options, history, label, schedule):
-    """Newton through an eps schedule; returns (outcome, iterations)."""
+def _stages(sp, y, r, options, history, label, schedule, bound=1.0):
+    """Newton through an eps schedule (torque-bound scale ``bound``); returns (outcome,
+    iterations)."""
     its = 0
     out = None
     for i, eps in enumerate(schedule):
         last = i == len(schedule) - 1 and label == "target"
         tol = options.tol if last else options.stage_tol
-        par, tag = np.array([eps, r]), f"{label} eps={eps:g}"
+        par, tag = parameters(eps, r, bound), f"{label} eps={eps:g}"
         if options.globalization == "line-search":
             out = newton(sp, y, par, tol, options.max_iter, options.min_alpha, history, tag)
         else:
@@ -144,6 +189,14 @@ def _eps_at(options: PMPOptions, s: float) -> float:
     e0 = options.embedding_eps if options.first_problem == "embedding" else options.smoothing[0]
     a = min(1.0, s / options.eps_walk_end)
     return e0 + a * (options.smoothing[0] - e0)
+
+
+def _bound_at(options: PMPOptions, s: float) -> float:
+    """Torque-bound scale c of the walk at s: geometric from ``embedding_torque_scale``
+    (first_problem='embedding') to 1 at s = ``torque_walk_end``."""
+    c0 = options.embedding_torque_scale if options.first_problem == "embedding" else 1.0
+    a = min(1.0, s / options.torque_walk_end)
+    return math.exp((1.0 - a) * math.log(c0))
 
 
 def _scenario_at(target, L0, r0, s):
@@ -179,12 +232,14 @@ def continuation(problem: Problem, options: PMPOptions, history: list[dict], sta
     s, ds = 0.0, options.continuation_ds
     prob = problem if L0 == target.step_length and r0 == target.penalty.r and \
         not target.obstacle_height else Problem(_scenario_at(target, L0, r0, 0.0))
-    sp = shooting_problem(prob, options)
+    sp = shooting_problem(prob, options, problem)
     stats["continuation_steps"] = 1
     if options.first_problem == "embedding":
-        emb = end_state_embedding(sp, [_eps_at(options, 0.0), r0], options.stage_tol,
+        par0 = parameters(_eps_at(options, 0.0), r0, _bound_at(options, 0.0))
+        start = neutral_unknowns(prob, sp) if options.embedding_start == "neutral" else None
+        emb = end_state_embedding(sp, par0, options.stage_tol,
                                   options.max_iter, history,
-                                  max_steps=options.embedding_max_steps)
+                                  max_steps=options.embedding_max_steps, start=start)
         out = emb.outcome
         stats["embedding_steps"] = emb.steps
         stats["embedding_lambda"] = emb.lam
@@ -195,6 +250,12 @@ def continuation(problem: Problem, options: PMPOptions, history: list[dict], sta
         stats["newton_iterations"] += its
     if not out.converged:
         return sp, out
+    walk = options.walk
+    if walk == "auto":
+        walk = "natural" if target.obstacle_height > 0 else "arclength"
+    stats["walk"] = walk
+    if walk == "arclength":
+        return _arclength_walk(problem, options, target, L0, r0, out, history, stats)
     pts = [(0.0, out.y)]
     while s < 1.0:
         if stats["continuation_steps"] >= options.max_continuation_steps:
@@ -208,10 +269,10 @@ def continuation(problem: Problem, options: PMPOptions, history: list[dict], sta
         stats["continuation_steps"] += 1
         try:
             prob_new = problem if s_new == 1.0 else Problem(sc)
-            sp_new = shooting_problem(prob_new, options)
+            sp_new = shooting_problem(prob_new, options, problem)
             r_new = sc.penalty.r
             out_new, its = _stages(sp_new, y_pred, r_new, options, history, f"s={s_new:.4g}",
-                                   [_eps_at(options, s_new)])
+                                   [_eps_at(options, s_new)], _bound_at(options, s_new))
             stats["newton_iterations"] += its
         except GaitbenchError:
             out_new = None
@@ -226,6 +287,51 @@ def continuation(problem: Problem, options: PMPOptions, history: list[dict], sta
         pts.append((s, out.y))
         if its <= 4:
             ds *= 1.5
+    return sp, out
+
+
+def _arclength_walk(problem, options, target, L0, r0, out, history, stats):
+    """The walk s: 0 -> 1 by pseudo-arclength continuation in (y, s) (``walk='arclength'``),
+    which passes turning points in s where the natural walk stops; dH/ds by a forward
+    difference (step 1e-6) of the residual. Returns (sp, outcome) at s = 1."""
+    problems: dict[float, ShootingProblem] = {}
+
+    def at(s: float) -> tuple[ShootingProblem, np.ndarray]:
+        if s not in problems:
+            if len(problems) > 4:
+                problems.clear()
+            sc = _scenario_at(target, L0, r0, s)
+            prob = problem if s == 1.0 else Problem(sc)
+            problems[s] = shooting_problem(prob, options, problem)
+        sc_r = math.exp(math.log(r0) + s * (math.log(target.penalty.r) - math.log(r0)))
+        return problems[s], parameters(_eps_at(options, s), sc_r, _bound_at(options, s))
+
+    N = out.y.size
+
+    def H(v):
+        s = float(v[N])
+        try:
+            sp, par = at(s)
+            sp_d, par_d = at(s + 1e-6)
+        except GaitbenchError:
+            return np.full(N, np.inf), np.zeros((N, N + 1))
+        r, J = sp.residual(v[:N], par)
+        dr = (sp_d.residual_only(v[:N], par_d) - r) / 1e-6
+        return r, np.hstack([J, dr[:, None]])
+
+    path = follow_path(H, np.concatenate([out.y, [0.0]]), history, "walk",
+                       _eps_at(options, 0.0), max_steps=options.max_continuation_steps)
+    stats["continuation_steps"] += path.steps
+    stats["newton_iterations"] += path.iterations
+    stats["walk_s"] = path.lam
+    sp = shooting_problem(problem, options)
+    if path.reason:
+        reason = f"continuation stalled at s={path.v[N]:.4g}: arclength {path.reason}"
+        return sp, dataclasses.replace(out, y=path.v[:N], converged=False, reason=reason)
+    r1 = target.penalty.r
+    out, its = _stages(sp, path.at_one(), r1, options, history, "s=1",
+                       [_eps_at(options, 1.0)], _bound_at(options, 1.0))
+    stats["newton_iterations"] += its
     return sp, out
 
 
@@ -269,7 +375,7 @@ def _run(problem: Problem, options: PMPOptions, guess: SolveResult | None) -> So
                            history=history)
     solve_s = time.perf_counter() - t_solve
     eps = options.smoothing[-1]
-    solution, costate, quad = _trajectory(problem, sp, out.y, np.array([eps, r]))
+    solution, costate, quad = _trajectory(problem, sp, out.y, parameters(eps, r))
     stats.update(
         iterations=stats["newton_iterations"], objective=quad[1], cost=quad[0],
         boundary_residual=out.residual, setup_s=setup_s, solve_s=solve_s,

@@ -44,6 +44,18 @@ def smooth_max(s, eps):
     return 0.5 * (s + ca.sqrt(s**2 + eps**2 + _TINY))
 
 
+def parameters(eps: float, r: float, bound: float = 1.0) -> np.ndarray:
+    """The parameter vector par = (eps, r, c) of the functions of ``PMPSystem``.
+
+    eps is the smoothing of Sat and max, r the penalty multiplier of eq. (32), c the scale
+    of the torque bounds: |Q_i| <= c Q_max,i, i.e. the control law (39) becomes
+    u_i = c Sat(w_{n+i} / (c xi_i nu_i)), the maximiser of H over |u_i| <= c. The paper's
+    problem is c = 1; c > 1 widens the reachable set for the continuation's first problem
+    (``PMPOptions.embedding_torque_scale``).
+    """
+    return np.array([eps, r, bound], dtype=float)
+
+
 def system_key(problem: Problem) -> tuple:
     """The scenario data the functions below depend on (not the end states, T, nor r)."""
     sc = problem.scenario
@@ -60,13 +72,15 @@ def system_key(problem: Problem) -> tuple:
 class PMPSystem:
     """CasADi functions of eqs. (36)-(40) for one problem and the RK4 shooting maps.
 
-    Functions (par = (eps, r): smoothing parameter and penalty multiplier, so that the
-    continuation can walk r without rebuilding; h: RK4 step in tau):
+    Functions (par = (eps, r, c) of ``parameters``: smoothing, penalty multiplier and
+    torque-bound scale, so that the continuation can walk them without rebuilding; h: RK4
+    step in tau):
         pontryagin(xs, u, w, par) -> H
-        control(w, par) -> u                    (eq. 39)
+        control(w, par) -> u                    (eq. 39; |u_i| <= c)
         rhs(z, par) -> dz/dtau                  (eq. 40)
         interval(z, par, h) -> z_end, dz_end/dz (4n x 4n) over M RK4 steps (variational eqs.)
         interval_w(z, par, h) -> z_end, dz_end/dw (4n x 2n), for single shooting
+        flow(z, par, h) -> z_end                (the same M RK4 steps, no derivatives)
         trajectory(z, par, h) -> Z (4n + 2, M + 1): z and the quadratures (J, J_r) at every
             RK4 node of one interval, starting from z and zero quadratures.
     """
@@ -89,8 +103,8 @@ class PMPSystem:
         xs = ca.SX.sym("xs", 2 * n)
         w = ca.SX.sym("w", 2 * n)
         u = ca.SX.sym("u", n)
-        par = ca.SX.sym("par", 2)  # (eps, r): smoothing and penalty multiplier of eq. (32)
-        eps, r = par[0], par[1]
+        par = ca.SX.sym("par", 3)  # (eps, r, c): see ``parameters``
+        eps, r, c = par[0], par[1], par[2]
         qa = xs[:n]
         h = problem.state_constraints(qa)
         hp = smooth_max(h + ca.DM(problem.h_margin), eps)
@@ -102,7 +116,7 @@ class PMPSystem:
         self.pontryagin = ca.Function(
             "pontryagin", [xs, u, w, par], [H], ["xs", "u", "w", "par"], ["H"]
         )
-        law = smooth_sat(w[n:] / ca.DM(self.xi_nu), eps)
+        law = c * smooth_sat(w[n:] / (c * ca.DM(self.xi_nu)), eps)
         self.control = ca.Function("control", [w, par], [law], ["w", "par"], ["u"])
         dw = -ca.gradient(H, xs)  # eq. (37) at fixed u, then u from eq. (39)
         z = ca.vertcat(xs, w)
@@ -121,13 +135,16 @@ class PMPSystem:
         )
         step_aug = ca.Function("rk4_aug", [za, par, hs], [self._rk4(aug, za, par, hs)])
         Z = ca.MX.sym("z", self.nz)
-        E = ca.MX.sym("par", 2)
+        E = ca.MX.sym("par", 3)
         Hm = ca.MX.sym("h")
         ZA = ca.vertcat(Z, ca.MX.zeros(2))
         path = step_aug.mapaccum(M)(ZA, E, Hm)
         self.trajectory = ca.Function(
             "trajectory", [Z, E, Hm], [ca.horzcat(ZA, path)], ["z", "par", "h"], ["Z"]
         )
+        step = ca.Function("rk4", [z, par, hs], [self._rk4(self.rhs, z, par, hs)])
+        self.flow = ca.Function("flow", [Z, E, Hm], [step.fold(M)(Z, E, Hm)],
+                                ["z", "par", "h"], ["z_end"])
         # Variational equations: each RK4 step carries z and Phi = dz/d(unknowns) by
         # forward AD of the step itself, so the Jacobian is exact for the discrete map.
         zn = self._rk4(self.rhs, z, par, hs)
@@ -147,7 +164,7 @@ class PMPSystem:
             except CompileError as exc:  # no compiler: the interpreted map gives the same numbers
                 self.jit_error = str(exc)
         A = ca.MX.sym("a", nz + nz * k)
-        E = ca.MX.sym("par", 2)
+        E = ca.MX.sym("par", 3)
         Hm = ca.MX.sym("h")
         out = body.fold(M)(A, E, Hm) if M > 1 else body(A, E, Hm)
         seed = np.eye(nz)[:, nz - k:]
@@ -170,5 +187,5 @@ class PMPSystem:
     def torque(self, w: np.ndarray, eps: float = 0.0) -> np.ndarray:
         """Torques Q (N m) of eq. (39) for costates w (..., 2n)."""
         w = np.atleast_2d(w)
-        u = np.array(self.control.map(w.shape[0])(w.T, [eps, 0.0])).T
+        u = np.array(self.control.map(w.shape[0])(w.T, parameters(eps, 0.0))).T
         return u * self.problem.torque_max
