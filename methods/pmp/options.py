@@ -63,8 +63,8 @@ class PMPOptions:
     continuation_start_m: float = 0.10
     """Shortest step length tried for the first problem (paper: about ten centimeters); the
     walk starts at the shortest step >= this whose end postures exist (see ``solver``).
-    Measured: no first problem converged at 0.17 or 0.30 m on table1 (with the paper's
-    torque bounds in the first problem; not re-measured with ``embedding_torque_scale``);
+    Measured on table1: at 0.17 m the first problem converges (``embedding_torque_scale``
+    = 5; not at 1) but the walk in L stalls at s = 0.09;
     a value >= the step length (first problem at the target step, the walk in c, r, eps,
     obstacle) converges on table1, table2, obstacle, table3_heel_up and table5_flexed_knee
     and fails on table4_swing_ankle (see ``solver``)."""

@@ -68,11 +68,15 @@ What fails, and why (measured):
   swing foot round (q6 = 61 rad, ten turns, at t = T), and the end-state embedding from
   there makes no progress (lambda 3e-4 in 500 steps, 700 s). From the neutral guess
   (embedding_start='neutral') lambda reaches 0.10 in 400 steps at r = 1 (366 s), 0.65 at
-  r = 100 (328 s) and 0.006 at r = 1000 (700 steps, 489 s). So the no-guess route
+  r = 100 (328 s; allowed 1000 steps it had not reached lambda = 1 after 840 s) and
+  0.006 at r = 1000 (700 steps, 489 s). So the no-guess route
   still fails there: the intermediate trajectories are far from any tame motion (J_r 1e5
   at r = 1 on the way) and the embedding runs out of steps.
-- A short first step: not re-measured with c = 5 and the arclength walk (at c = 1:
-  table1 at L0 = 0.17 m and 0.30 m, lambda 0.42 / 0.56 in 120 arclength steps).
+- A short first step (table1, ``continuation_start_m`` = 0.17, interpreted): at c = 5 the
+  first problem now converges (59 embedding steps), but the arclength walk in L, c, eps
+  and r runs out of its 200 steps at s = 0.0875 (J_r 2e4 on the way: the intermediate
+  motions go wild), 1026 Newton iterations, 204 s. At c = 1 the first problem itself
+  failed (L0 = 0.17 m and 0.30 m: lambda 0.42 / 0.56 in 120 arclength steps).
 - With eps walked to 0 only at s = 1 (``eps_walk_end`` = 1) table2 and obstacle stall at
   s = 0.99 (natural walk, c = 1); lowering eps at r = 1e5 diverges.
 """
