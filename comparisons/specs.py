@@ -52,8 +52,9 @@ SPECS: dict[str, MethodLabel] = {
         MethodLabel("pmp-continuation", "pmp",
                     {"guess": "continuation", "continuation_start_m": 10.0},
                     description="PMP shooting with no outside guess: passive-motion "
-                    "embedding, then the paper's walk in r and obstacle height at the target "
-                    "step (no short step has a converging first problem here)"),
+                    "embedding with widened torque bounds, then the paper's walk in the "
+                    "bounds, r, eps and obstacle height at the target step (from a short "
+                    "step the walk stalls here)"),
         MethodLabel("collocation-paper", "collocation",
                     {"formulation": "paper", "scheme": "hermite-simpson"},
                     description="collocation of the paper's penalised problem (eq. 32), HS"),
