@@ -99,6 +99,15 @@ class ShootingProblem:
         return r, J
 
 
+def _start(sp: ShootingProblem, y0: np.ndarray, par):
+    """(y, r, J, None) at the first iterate, or a 'not_finite' outcome in place of None."""
+    y = np.array(y0, dtype=float)
+    r, J = sp.residual(y, par)
+    if not np.all(np.isfinite(r)):
+        return y, r, J, NewtonOutcome(y, float("inf"), 0, False, "not_finite")
+    return y, r, J, None
+
+
 def levenberg_marquardt(sp: ShootingProblem, y0: np.ndarray, par, tol: float, max_iter: int,
                         history: list[dict], label: str = "",
                         max_rejections: int = 16) -> NewtonOutcome:
@@ -116,10 +125,9 @@ def levenberg_marquardt(sp: ShootingProblem, y0: np.ndarray, par, tol: float, ma
 
     History rows as in ``newton``, with 'alpha' the damping mu of the accepted step.
     """
-    y = np.array(y0, dtype=float)
-    r, J = sp.residual(y, par)
-    if not np.all(np.isfinite(r)):
-        return NewtonOutcome(y, float("inf"), 0, False, "not_finite")
+    y, r, J, bad = _start(sp, y0, par)
+    if bad is not None:
+        return bad
     mu = 0.0
     for it in range(max_iter + 1):
         res = float(np.max(np.abs(r)))
@@ -159,10 +167,9 @@ def newton(sp: ShootingProblem, y0: np.ndarray, par, tol: float, max_iter: int,
     Appends one dict per iteration to ``history`` (par = ``system.parameters``): stage, eps, iter,
     residual (max-norm before the step), step (max-norm of the accepted step), alpha.
     """
-    y = np.array(y0, dtype=float)
-    r, J = sp.residual(y, par)
-    if not np.all(np.isfinite(r)):
-        return NewtonOutcome(y, float("inf"), 0, False, "not_finite")
+    y, r, J, bad = _start(sp, y0, par)
+    if bad is not None:
+        return bad
     for it in range(max_iter + 1):
         res = float(np.max(np.abs(r)))
         if res <= tol:
