@@ -194,3 +194,40 @@ def test_osqp_is_set_up_once_and_sees_every_bound_change():
     assert np.abs(mesh.defects(wide.X, wide.U)).max() < 1e-6
     again = sub.solve(settings, "OSQP")
     np.testing.assert_allclose(again.X, wide.X, atol=1e-6)
+
+
+def test_table1_scp_and_ipopt_answers_are_optima_of_each_others_problem():
+    """Hard Table I on 20 intervals: IPOPT on the same mesh NLP started at SCP's converged
+    trajectory (primal only, ``WARM_START``) reports it first-order optimal in a few
+    iterations without moving the cost, and SCP started at IPOPT's answer stays there.
+    Measured: IPOPT 5 iterations, cost change -4.1e-6 (44 iterations from the neutral
+    guess); SCP 3 iterations, +2.8e-6 (``bench``: -2e-6 .. -2e-5 and 5-8 IPOPT iterations
+    on the five benchmarked cases). SCP stops on a predicted decrease of 1e-6 (1 + |J|),
+    so its cost is a few 1e-6 above the KKT point's; 1e-5 is 2.4x the measured change
+    and 1000x below the 1 % of the issue and the 6-36 % between the other local optima."""
+    from gaitbench.methods import solve
+    from gaitbench.methods.scp.reference import WARM_START, ipopt_reference
+
+    problem = paper_problem("table1")
+    N = 20
+    opt = SCPOptions(N=N)
+    res = solve(problem, "scp", opt)
+    assert res.success, res.message
+    mesh = subproblem(problem, N).mesh
+    J_scp = res.stats["objective"]
+    Xs, Us, source = starting_point(problem, N, res)
+    assert source == "guess:scp"
+    assert mesh.cost(Us) == J_scp  # the resampled start is SCP's own trajectory
+    at_scp = ipopt_reference(mesh, Xs, Us, WARM_START)
+    assert at_scp.success, at_scp.status
+    assert at_scp.infeasibility < 1e-7
+    assert at_scp.stats["iterations"] <= 10
+    assert abs(at_scp.cost - J_scp) < 1e-5 * J_scp
+    X0, U0, _ = starting_point(problem, N, None)
+    ref = ipopt_reference(mesh, X0, U0)
+    assert ref.success, ref.status
+    assert ref.stats["iterations"] > 3 * at_scp.stats["iterations"]
+    back = scvx(subproblem(problem, N), ref.X, ref.U, opt)
+    assert back.converged, back.message
+    assert back.stats["iterations"] <= 10
+    assert abs(back.stats["objective"] - ref.cost) < 1e-5 * ref.cost

@@ -5,9 +5,15 @@
 
 One line per scenario: SCP status, iterations, QP iterations, time per SCP iteration and in
 total (canonicalisation, QP solver, linearisation), cost; IPOPT on ``reference`` (the same
-defects, constraints and cost) from the same start: iterations, time, cost; the relative
-cost gap; and, unless disabled, the cost of collocation ``hard`` trapezoidal on N intervals
-through the registry (another engineer's method, run only through its public name).
+defects, constraints and cost) from the same start: iterations, time, cost, largest
+multiplier; the relative cost gap. Then each method from the other's answer: IPOPT
+(``reference.WARM_START``, primal only) from SCP's converged trajectory, and SCP from
+IPOPT's (again with the penalty weight above IPOPT's largest multiplier when the default
+is not). Unless disabled, collocation ``hard`` trapezoidal on N intervals through the
+registry (another engineer's method, run only through its public name): its NLP's
+objective and primal infeasibility at SCP's answer (max_iter 0), its own run from its
+default start (the paper formulation first), that answer on SCP's mesh, and IPOPT and
+SCP started from it.
 
 Measured with the defaults, hard formulation, N=20 and N=50, from ``problem.initial_guess``, on a
 loaded 2-core machine (other engineers running; times vary ~2x with the load); s/it =
@@ -28,39 +34,102 @@ SCP solve time per iteration; gap = SCP cost / IPOPT - 1:
 
 (the first six rows N=20, the last four N=50, Clarabel max_iter 1000). IPOPT takes
 0.009-0.019 s per iteration, so SCP costs ~2x IPOPT per iteration with Clarabel, ~15-30x
-with OSQP, and needs 1.5-6x more iterations. Different signs of the gap are different
-local optima of the same NLP from the same start (obstacle N=20: IPOPT's is 5.8 %
-cheaper; table1 N=50: SCP's is 36 % cheaper, with either QP solver). OSQP is 6-20x
-slower than Clarabel (see ``SCPOptions.solver``). The other scenarios, N=20: Clarabel:
+with OSQP, and needs 1.5-6x more iterations. OSQP is 6-20x slower than Clarabel (see
+``SCPOptions.solver``). The other scenarios, N=20: Clarabel:
 table5_flexed_knee converges (414 it, 0.274879; IPOPT 0.27478); with max_iter 1000
 table3_heel_up ends 'infeasible' (861 it, max violation 0.011 at lambda 1e4, 18 s) and
 table4_swing_ankle at max_iter (1000 it, 21 s); OSQP (max_iter 500): table3
 'infeasible' (342 it, max violation 0.011 at lambda 1e4, 100 s), table4 max_iter (500,
 36 s), table5 converges after 499 it and 568 s to 0.28334 with lambda 1e4 (+3 % above
 IPOPT).
+
+Is each answer a local optimum of the other's problem? Clarabel, defaults, 2026-12-14 on
+the loaded 2-core machine (load average ~3; the SCP and IPOPT runs from the neutral guess
+reproduced the iterations and costs of the table above). J = cost; "from X" = started at
+X's answer; d = relative cost change from the starting answer; it = iterations:
+
+    case         J SCP      J IPOPT    lam max  IPOPT from SCP   SCP from IPOPT
+                 (guess)    (guess)             it  d            it  d
+    table1 20    0.0819659  0.0819656   11.8    5  -4.1e-6       3  +2.8e-6
+    obstacle 20  0.131674   0.124479     6.0    5  -2.2e-6       1  +3.1e-7
+    table1 50    0.0724662  0.113744   115.1    6  -2.0e-5      82  -36.3 %
+    table2 50    0.121223   0.122035    10.6    6  -1.2e-5       1  +1.7e-6
+    obstacle 50  0.121115   0.121114     6.6    8  -8.4e-6       1  -1.2e-7
+
+    case         J colloc   colloc at SCP's answer   IPOPT from colloc  SCP from colloc
+                 (bench)    cost diff   inf_pr       it  d              it  d
+    table1 20    0.0744244  -1.7e-16    9.2e-9        5  -3.1e-6         1  +3.3e-7
+    obstacle 20  0.122252    0          1.1e-8        4  -1.4e-7         1  +2.7e-8
+    table1 50    0.0754466  +3.8e-16    3.2e-9        7  -1.4e-5        60  +3.7e-6
+    table2 50    0.122016   +3.4e-16    3.5e-9        9  -1.7e-7         1  +2.0e-7
+    obstacle 50  0.121114    0          2.5e-9        8  -6.7e-8         1  +2.2e-8
+
+(lam max: IPOPT's largest |multiplier| of a defect or path constraint at its answer from
+the guess; IPOPT from the guess needs 44 / 122 / 67 / 48 / 106 iterations.) Every IPOPT
+run above reports Solve_Succeeded and every SCP run converged.
+
+- SCP finds KKT points: IPOPT started at SCP's converged trajectory stops after 5-8
+  iterations within 2.1e-5 of SCP's cost (SCP stops on a predicted decrease of
+  1e-6 (1 + |J|), a little short of the KKT point). With IPOPT's default mu_init 0.1
+  instead of ``WARM_START`` it takes 20-50 iterations and on table2 N=50 leaves SCP's
+  point for its own 0.122035.
+- The expected "the better of the two local optima is what both reach from each other" is
+  refuted: each stays at the other's answer, the worse one included (obstacle N=20: SCP
+  stays at IPOPT's 0.124479, IPOPT at SCP's 0.131674; table2 N=50 both ways too). The
+  one exception, table1 N=50, is the penalty: IPOPT's answer has a path multiplier of
+  115 (node 31; 47 path rows have multipliers > 1e-6) and SCP's exact-penalty weight is
+  10, so the L1 merit is not exact there: SCP's first steps, even from trust radius 1e-3,
+  lower the merit while leaving violations of ~3e-5 (after 3 iterations), and it walks in
+  82 iterations to its own 0.072466. With penalty_weight 1000 (or 200) SCP stays at
+  IPOPT's answer (2 iterations, +2.4e-5). Multipliers just above 10 (table1 N=20: 11.8,
+  table2 N=50: 10.6) did not move SCP.
+- Collocation ``hard`` trapezoidal is the same NLP in other variables (velocity and
+  acceleration as algebraic unknowns): at SCP's answer its objective equals
+  ``Mesh.cost`` within 4e-16 relative and its primal infeasibility is 2.5e-9 - 1.1e-8
+  (SCP's own, feas_tol 1e-7); its answers, resampled on SCP's mesh, have the same cost
+  within 6e-16, defects <= 1.7e-12 and g+ <= 1e-9. From its default start (the paper
+  formulation first) it finds yet other local optima, and those too are fixed points of
+  SCP (1 iteration; table1 N=50 60 iterations, +3.7e-6) and KKT points for IPOPT.
+- So against issue 7 ("within 1 % of the collocation hard optimum"): SCP from
+  ``problem.initial_guess`` is within 1 % on table2 N=50 (-0.65 %) and obstacle N=50
+  (+8e-6), and not on table1 N=20 (+10.1 %), obstacle N=20 (+7.7 %) and table1 N=50
+  (-4.0 %, cheaper). All of these are different local optima of one non-convex NLP,
+  each first-order optimal for both solvers; none of the gaps is SCP failing to
+  converge to a KKT point.
 """
 
 from __future__ import annotations
 
 import argparse
 import time
+from dataclasses import replace
+
+import numpy as np
 
 from gaitbench.methods import solve
 from gaitbench.problems import paper_problem
 
 from .method import starting_point, subproblem
 from .options import SCPOptions
-from .reference import ipopt_reference
+from .reference import WARM_START, ipopt_reference, largest_penalised_multiplier
+from .scvx import scvx
+
+
+def _rel(a: float, b: float) -> float:
+    return (a - b) / b
 
 
 def bench_one(name: str, N: int, solver: str, collocation: bool) -> dict:
-    """SCP, IPOPT on the same mesh and (optionally) collocation on one scenario."""
+    """SCP, IPOPT on the same mesh, each started from the other's answer, and
+    (optionally) collocation ``hard`` trapezoidal on one scenario."""
     problem = paper_problem(name)
+    opt = SCPOptions(N=N, solver=solver)
     t0 = time.perf_counter()
-    res = solve(problem, "scp", SCPOptions(N=N, solver=solver))
+    res = solve(problem, "scp", opt)
     scp_wall = time.perf_counter() - t0
     st = res.stats
-    mesh = subproblem(problem, N).mesh
+    sub = subproblem(problem, N)
+    mesh = sub.mesh
     X0, U0, _ = starting_point(problem, N, None)
     ref = ipopt_reference(mesh, X0, U0)
     row = {
@@ -72,23 +141,71 @@ def bench_one(name: str, N: int, solver: str, collocation: bool) -> dict:
         "scp_lin_s": st.get("linearise_s"), "scp_cost": st.get("objective"),
         "ipopt_status": ref.status, "ipopt_iter": ref.stats["iterations"],
         "ipopt_s": ref.stats["solve_s"], "ipopt_build_s": ref.stats["build_s"],
-        "ipopt_cost": ref.cost,
+        "ipopt_cost": ref.cost, "ipopt_max_multiplier": largest_penalised_multiplier(mesh, ref),
     }
     it = max(row["scp_iter"] or 1, 1)
     row["scp_s_per_iter"] = (st.get("solve_s") or scp_wall) / it
     row["ipopt_s_per_iter"] = ref.stats["solve_s"] / max(ref.stats["iterations"], 1)
-    row["gap_vs_ipopt"] = (row["scp_cost"] - ref.cost) / ref.cost if ref.success else None
+    row["gap_vs_ipopt"] = _rel(row["scp_cost"], ref.cost) if ref.success else None
     if res.evaluation is not None:
         row["eval_max_violation_mesh"] = res.evaluation.max_violation_mesh
         row["eval_energy_J"] = res.evaluation.energy_J
+    # Is SCP's answer a local optimum of IPOPT's problem? IPOPT from it (primal only:
+    # SCP's subproblem duals are not mapped to the NLP's), small initial barrier.
+    Xs, Us, _ = starting_point(problem, N, res)
+    at_scp = ipopt_reference(mesh, Xs, Us, WARM_START)
+    row.update(ipopt_at_scp_status=at_scp.status, ipopt_at_scp_iter=at_scp.stats["iterations"],
+               ipopt_at_scp_cost=at_scp.cost,
+               ipopt_at_scp_change=_rel(at_scp.cost, row["scp_cost"]),
+               ipopt_at_scp_max_multiplier=largest_penalised_multiplier(mesh, at_scp))
+    # And IPOPT's a fixed point of SCP? SCP from IPOPT's answer, same options.
+    back = scvx(sub, ref.X, ref.U, opt)
+    row.update(scp_at_ipopt_status=back.status, scp_at_ipopt_iter=back.stats["iterations"],
+               scp_at_ipopt_cost=back.stats["objective"],
+               scp_at_ipopt_change=_rel(back.stats["objective"], ref.cost))
+    if row["ipopt_max_multiplier"] >= opt.penalty_weight:
+        # The L1 penalty is not exact at IPOPT's answer: again with a weight above it.
+        lam = 10.0 ** np.ceil(np.log10(2.0 * row["ipopt_max_multiplier"]))
+        exact = scvx(sub, ref.X, ref.U, replace(opt, penalty_weight=float(lam)))
+        row.update(scp_exact_lambda=float(lam), scp_exact_status=exact.status,
+                   scp_exact_iter=exact.stats["iterations"],
+                   scp_exact_change=_rel(exact.stats["objective"], ref.cost))
     if collocation:
-        from gaitbench.methods.collocation import CollocationOptions  # the public options
-        col = solve(problem, "collocation",
-                    CollocationOptions(formulation="hard", scheme="trapezoidal", N=N))
-        row["colloc_status"] = col.status
-        row["colloc_cost"] = col.stats.get("objective")
-        row["colloc_total_s"] = col.stats.get("total_s")
+        row.update(_collocation(problem, N, res, sub, opt))
     return row
+
+
+def _collocation(problem, N, res, sub, opt) -> dict:
+    """Collocation ``hard`` trapezoidal through the registry: its NLP at SCP's answer (no
+    iteration, bounds not pushed: objective and primal infeasibility there), its own run
+    (the bench column), that answer measured on SCP's mesh, and IPOPT on the mesh NLP and
+    SCP started from it."""
+    from gaitbench.methods.collocation import CollocationOptions  # the public options
+
+    base = {"formulation": "hard", "scheme": "trapezoidal", "N": N}
+    at = solve(problem, "collocation", CollocationOptions(
+        **base, start="direct", max_iter=0,
+        ipopt={"bound_push": 1e-12, "bound_frac": 1e-12}), guess=res)
+    first = at.history[0] if at.history else {}
+    col = solve(problem, "collocation", CollocationOptions(**base))
+    Xc, Uc, _ = starting_point(problem, N, col)
+    mesh = sub.mesh
+    ipopt_at = ipopt_reference(mesh, Xc, Uc, WARM_START)
+    scp_at = scvx(sub, Xc, Uc, opt)
+    J = col.stats["objective"]
+    return {
+        "colloc_at_scp_cost_diff": _rel(at.stats["objective"], res.stats["objective"]),
+        "colloc_at_scp_inf_pr": first.get("inf_pr"),
+        "colloc_status": col.status, "colloc_iter": col.stats.get("iterations"),
+        "colloc_cost": col.stats.get("objective"), "colloc_total_s": col.stats.get("total_s"),
+        "colloc_on_mesh_cost_diff": _rel(mesh.cost(Uc), col.stats["objective"]),
+        "colloc_on_mesh_defect": float(np.abs(mesh.defects(Xc, Uc)).max()),
+        "colloc_on_mesh_g_plus": float(np.maximum(mesh.constraints(Xc, Uc), 0.0).max()),
+        "ipopt_at_colloc_iter": ipopt_at.stats["iterations"],
+        "ipopt_at_colloc_change": _rel(ipopt_at.cost, J),
+        "scp_at_colloc_status": scp_at.status, "scp_at_colloc_iter": scp_at.stats["iterations"],
+        "scp_at_colloc_change": _rel(scp_at.stats["objective"], J),
+    }
 
 
 def main(argv: list[str] | None = None) -> list[dict]:

@@ -15,6 +15,12 @@ import numpy as np
 
 from .ocp import Mesh
 
+WARM_START = {"mu_init": 1e-6, "bound_push": 1e-8, "bound_frac": 1e-8}
+"""IPOPT options for a primal start at a (near-)optimal point: a small initial barrier
+parameter and bound push, so that IPOPT does not first move the point into the interior.
+With the defaults (mu_init 0.1) IPOPT from SCP's converged table2 N=50 point went back to
+its own other optimum (0.122035, 49 iterations) instead of staying (see ``bench``)."""
+
 
 @dataclass(frozen=True)
 class ReferenceOutcome:
@@ -34,6 +40,11 @@ class ReferenceOutcome:
     """max |defect|, |end-state error| and g+ at the returned point."""
     stats: dict = field(default_factory=dict)
     """iterations, build_s, solve_s, t_wall_* of IPOPT."""
+    lam_x: np.ndarray | None = None
+    """IPOPT's bound multipliers (the layout of z)."""
+    lam_g: np.ndarray | None = None
+    """IPOPT's constraint multipliers (defects, path constraints, end states; module
+    docstring order)."""
 
 
 def ipopt_reference(
@@ -44,7 +55,8 @@ def ipopt_reference(
     Args:
         mesh: the SCP mesh (same defects, constraints and cost as the subproblem's).
         X0, U0: starting trajectory (K, nx), (K, nu).
-        ipopt: IPOPT options overriding the defaults (tol 1e-8).
+        ipopt: IPOPT options overriding the defaults (tol 1e-8); ``WARM_START`` for a
+            start at a (near-)optimal point.
 
     Returns:
         The ``ReferenceOutcome``.
@@ -89,4 +101,14 @@ def ipopt_reference(
     stats = {"iterations": int(st["iter_count"]), "build_s": build_s, "solve_s": solve_s}
     stats.update({k: v for k, v in st.items() if k.startswith("t_wall")})
     return ReferenceOutcome(Xo, Uo, bool(st["success"]), str(st["return_status"]),
-                            mesh.cost(Uo), worst, stats)
+                            mesh.cost(Uo), worst, stats, np.array(sol["lam_x"]).ravel(),
+                            np.array(sol["lam_g"]).ravel())
+
+
+def largest_penalised_multiplier(mesh: Mesh, out: ReferenceOutcome) -> float:
+    """The largest |multiplier| of a defect or path constraint at IPOPT's answer: SCP's L1
+    penalty (``SCPOptions.penalty_weight``) is exact at that point only if it is larger."""
+    n = mesh.N * mesh.ocp.nx + mesh.K * mesh.ocp.ng
+    if out.lam_g is None:
+        return float("nan")
+    return float(np.abs(out.lam_g[:n]).max())
