@@ -47,9 +47,13 @@ class SCPOptions:
     rho2: float = 0.5
     """Accepted steps with rho >= rho2 grow it."""
     penalty_weight: float = 10.0
-    """lambda of the exact L1 penalty on virtual control and constraint buffers. It must
-    exceed the multipliers (O(0.1-1) here: the cost is O(0.1)); larger values make the
-    penalised cost so curved that accepted steps stay tiny (1e3: eta ~ 6e-5 on table1)."""
+    """lambda of the exact L1 penalty on virtual control and constraint buffers. It is exact
+    at a KKT point only above its multipliers: IPOPT's largest |multiplier| of a defect or
+    path constraint measured 3.6-11.6 at SCP's converged answers and 6-12 at IPOPT's own,
+    but 115 at IPOPT's table1 N=50 answer, from which SCP at 10 walks away to its own
+    cheaper optimum (at 200 or 1000 it stays; ``bench``). Larger values from the neutral
+    guess make the penalised cost so curved that accepted steps stay tiny (1e3: eta ~
+    6e-5 on table1)."""
     virtual_quadratic: float = 10.0
     """mu_v: the virtual control and buffers are also penalised by mu_v/2 |v|^2 (and the
     nonlinear merit by mu_v/2 (|d|^2 + |g+|^2)): still an exact penalty (slope lambda at
