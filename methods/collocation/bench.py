@@ -74,6 +74,33 @@ around IPOPT made no measurable difference: 135 vs 139 ms/it at N = 400, 4 alter
 runs). Totals are not linear in N because IPOPT's iteration count is not constant (hard
 N = 200 and 400 cold take ~150 iterations against 26 at N = 100).
 
+Where the paper formulation's jump sits (table1 HS, warm cache, best cpu time of 2 runs,
+load 3.4-4.4 from two other engineers' jobs; cpu time because the wall time doubled under
+that load). The structure is not the cause: the KKT matrices grow exactly linearly (paper
+N = 200 / 400: 6416 / 12816 variables, Jacobian nnz 62436 / 124836, at most 29 per row,
+24 per column; Hessian nnz 15639 / 31239). IPOPT's timing statistics at paper N = 400: of 1.69 s
+cpu, 1.11 s in the primal-dual system solves (MUMPS), counted partly inside the 0.92 s of
+UpdateBarrierParameter (the adaptive mu oracle solves the system too); but the jump is in
+the solves themselves, it stays with the monotone mu strategy:
+
+    form   N   mu        it  cpu s   ms/it  |  mu        it  cpu s   ms/it
+    paper  100 adaptive  20   0.24   12.1   |  monotone  27   0.32   11.6
+    paper  200 adaptive  33   0.76   23.1   |  monotone  25   0.47   18.7
+    paper  400 adaptive  19   2.02  106.1   |  monotone  52   4.26   82.0
+    paper 1000 adaptive  55  11.40  207.2   |  monotone  40   8.90  222.4
+    hard   100 adaptive  26   0.48   18.5   |  monotone 124   3.25   26.2
+    hard   200 adaptive 150   6.98   46.5   |  monotone 164   7.99   48.7
+    hard   400 adaptive 152  19.46  128.0   |  monotone 294  38.98  132.6
+    hard  1000 adaptive  99  29.12  294.2   |  (not run to the end)
+
+So per iteration both formulations grow 16-17x from N = 100 to 1000 (10x the points) at
+this load, the paper one with a 4.4-4.6x step from 200 to 400 under either mu strategy and
+the hard one more evenly (2.5-2.8x per doubling). Also tried at N = 400, no cure
+(differences within the load noise): MUMPS orderings (mumps_pivot_order 0 AMD, 2 AMF,
+4 PORD, 5 METIS, 6 QAMD against the automatic 7), and glibc malloc thresholds
+(MALLOC_MMAP_THRESHOLD_ / MALLOC_TRIM_THRESHOLD_ 4 GiB: system time 0.27 -> 0.08 s,
+total unchanged). Not resolved: a cache effect of the factor size is the remaining guess.
+
 Before (derivatives='casadi', expanded SX): table1 paper HS N = 100 build 3.6 s, solve
 0.55-0.6 s, same 20 iterations and J, same load. Per iteration, IPOPT's own work (MUMPS,
 the adaptive mu oracle) is now most of the time: at N = 100 the NLP functions take ~5 ms
