@@ -72,7 +72,9 @@ run above reports Solve_Succeeded and every SCP run converged.
   iterations within 2.1e-5 of SCP's cost (SCP stops on a predicted decrease of
   1e-6 (1 + |J|), a little short of the KKT point). With IPOPT's default mu_init 0.1
   instead of ``WARM_START`` it takes 20-50 iterations and on table2 N=50 leaves SCP's
-  point for its own 0.122035.
+  point for its own 0.122035. With OSQP this held on table2 N=50 (6 it, -2.0e-6) but not
+  on obstacle N=50, where SCP reported 'converged' 0.55 % above the KKT point that IPOPT
+  then reached in 11 iterations (``SCPOptions.solver``).
 - The expected "the better of the two local optima is what both reach from each other" is
   refuted: each stays at the other's answer, the worse one included (obstacle N=20: SCP
   stays at IPOPT's 0.124479, IPOPT at SCP's 0.131674; table2 N=50 both ways too). The

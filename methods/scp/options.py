@@ -100,6 +100,17 @@ class SCPOptions:
     Both converge to the same optimum (obstacle: both to a local optimum 5.8 % above
     IPOPT's); OSQP is 6-12x slower (table1 N=50: 129 iterations, 1,182,950 ADMM
     iterations, 67.8 s against Clarabel's 99 and 3.4 s, same cost 0.072466).
+    N=50, ``bench --solver OSQP --no-collocation``, 2026-12-14, load average ~3.5 (two
+    other engineers' jobs): table2 converges in 66 iterations (1,193,950 ADMM
+    iterations, 39 re-solves at osqp_eps_min, 102.7 s of which QP 100.3 s) to 0.121222
+    (Clarabel 67 it, 3.3 s, 0.121223); IPOPT from its answer stays (6 it, -2.0e-6).
+    obstacle reports 'converged' after 737 iterations (21,577,950 ADMM iterations, 503
+    re-solves, 2083 s, QP 2062 s) at 0.12178, 0.55 % above the optimum 0.121114 that
+    Clarabel (637 it, 31 s) and IPOPT reach: IPOPT from that answer goes down to 0.121114
+    in 11 iterations (-0.55 %), so with OSQP the stopping test accepted a point that is not
+    first-order optimal (Clarabel's answers stay within 2.1e-5 under IPOPT, ``bench``).
+    The evaluator's mesh violation of the OSQP answers is 8.6e-6 / 6.0e-6 (Clarabel's
+    8e-12 / 7e-12).
     Before the split virtual control with curvature (``virtual_quadratic``) and bounds
     without abs() epigraphs, OSQP needed ~45,000 ADMM iterations per QP (245 s on
     table1). With osqp_eps_min 1e-7 instead of 1e-8 table1 takes 248,325 ADMM iterations
