@@ -7,6 +7,8 @@ state; walking that end state to x_f must end on an extremal of the scenario (bo
 residual of eq. 35 ~ 0), and the direct method seeded with it must find the same optimum.
 """
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -59,6 +61,20 @@ def test_collocation_seeded_by_the_paper_path_keeps_its_optimum(table1_paper_pat
                  result, evaluate=False)
     assert coll.success, coll.message
     assert coll.stats["objective"] == pytest.approx(result.stats["objective"], rel=1e-3)
+
+
+def test_walk_from_the_short_step_reaches_the_target_steps_extremal(table1_paper_path):
+    """The paper's own start: the shortest step with end postures (0.17 m; 10 cm has none),
+    its end rates scaled with the step length (``walk_end_rates='scaled'``), then the walk
+    of L, c, eps and r to the target. It ends on eq. (35) at the extremal that the walk
+    from the target step reaches (J_r equal to 1e-6)."""
+    problem, options, at_target = table1_paper_path
+    short = dataclasses.replace(options, continuation_start_m=0.10, walk_end_rates="scaled")
+    result = solve(problem, "pmp", short, evaluate=False)
+    assert result.success, result.message
+    assert result.stats["continuation_start_m"] == pytest.approx(0.17)
+    assert result.stats["boundary_residual"] <= 1e-9
+    assert result.stats["objective"] == pytest.approx(at_target.stats["objective"], rel=1e-6)
 
 
 @pytest.mark.slow

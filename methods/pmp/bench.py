@@ -10,6 +10,13 @@ scaled residual, J_r against collocation, the largest joint-angle and costate de
 min N_A / N_B of both solutions (the common evaluator), and the PMP solve time (wall clock,
 this machine; with --jit the shooting maps are compiled once into the cache of
 ``compiled.cache_dir``, so the first run pays tens of seconds of gcc per scenario).
+
+With --continuation it also runs the paper-style walk with no outside guess from the
+shortest step >= --start-m (default 0.10 m: 0.17 m, the shortest with end postures; a
+value >= the step length starts at the target step) with --schedule (walk_schedule,
+default 'auto') and --end-rates (walk_end_rates, default 'scaled'), and prints its
+outcome, embedding / length-walk / all steps, Newton iterations, residual, J_r and total
+time (measured tables: ``solver``).
 """
 
 from __future__ import annotations
@@ -74,19 +81,25 @@ def hybrid(name: str, jit: bool, repeats: int = 1) -> None:
     print(line, flush=True)
 
 
-def continuation(name: str, jit: bool, start_m: float) -> None:
+def continuation(name: str, jit: bool, start_m: float, schedule: str = "auto",
+                 rates: str = "scaled") -> None:
     """The paper-style walk from a short step: outcome, steps, iterations, time."""
     import dataclasses
 
     problem = paper_problem(name)
     opts = dataclasses.replace(pmp_options(problem, jit, "continuation"),
-                               continuation_start_m=start_m)
+                               continuation_start_m=start_m, walk_schedule=schedule,
+                               walk_end_rates=rates)
     res = solve(problem, "pmp", opts, evaluate=False)
     st = res.stats
-    print(f"{name:20s} continuation {res.status}: {res.message} start "
-          f"{st.get('continuation_start_m', float('nan')):.2f} m, steps "
-          f"{st.get('continuation_steps')}, embedding steps {st.get('embedding_steps')}, "
-          f"Newton it {st.get('newton_iterations')}, J_r {st.get('objective', float('nan')):.6f}, "
+    print(f"{name:20s} continuation ({st.get('walk_schedule', schedule)}, end rates {rates}) "
+          f"{res.status}: "
+          f"{res.message} start {st.get('continuation_start_m', float('nan')):.2f} m, "
+          f"embedding steps {st.get('embedding_steps')}, length-walk steps "
+          f"{st.get('length_walk_steps')}, all steps {st.get('continuation_steps')}, "
+          f"Newton it {st.get('newton_iterations')}, "
+          f"res {st.get('boundary_residual', float('nan')):.1e}, "
+          f"J_r {st.get('objective', float('nan')):.6f}, "
           f"total {st.get('total_s', float('nan')):.1f} s", flush=True)
 
 
@@ -97,13 +110,17 @@ def main(argv=None) -> None:
     ap.add_argument("--continuation", action="store_true", help="also time the walk")
     ap.add_argument("--start-m", type=float, default=0.10,
                     help="continuation_start_m of the walk (>= step length: no step walk)")
+    ap.add_argument("--schedule", choices=("auto", "joint", "staged"), default="auto",
+                    help="walk_schedule of the walk from the short step")
+    ap.add_argument("--end-rates", choices=("kept", "scaled"), default="scaled",
+                    help="walk_end_rates of the walk's shorter steps")
     ap.add_argument("--repeats", type=int, default=1, help="PMP solves timed per scenario")
     a = ap.parse_args(argv)
     for name in a.scenarios:
         hybrid(name, a.jit, a.repeats)
     if a.continuation:
         for name in a.scenarios:
-            continuation(name, a.jit, a.start_m)
+            continuation(name, a.jit, a.start_m, a.schedule, a.end_rates)
 
 
 if __name__ == "__main__":

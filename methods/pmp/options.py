@@ -12,6 +12,8 @@ Globalization = Literal["levenberg-marquardt", "line-search"]
 FirstProblem = Literal["embedding", "neutral"]
 Walk = Literal["auto", "natural", "arclength"]
 EmbeddingStart = Literal["passive", "neutral"]
+WalkSchedule = Literal["auto", "joint", "staged"]
+EndRates = Literal["kept", "scaled"]
 
 
 @dataclass(frozen=True)
@@ -62,11 +64,14 @@ class PMPOptions:
     eps = 0 problem converges in 2-4 iterations from the hybrid guess."""
     continuation_start_m: float = 0.10
     """Shortest step length tried for the first problem (paper: about ten centimeters); the
-    walk starts at the shortest step >= this whose end postures exist (see ``solver``).
-    Measured on table1: at 0.17 m the first problem converges (``embedding_torque_scale``
-    = 5; not at 1) but the walk in L stalls at s = 0.09;
-    a value >= the step length (first problem at the target step, the walk in c, r, eps,
-    obstacle) converges on table1, table2, obstacle, table3_heel_up and table5_flexed_knee
+    walk starts at the shortest step >= this whose end postures exist (see ``solver``;
+    0.17 m, 0.18 m on table3_heel_up). Measured from there with the defaults
+    (``walk_end_rates='scaled'``, ``walk_schedule='auto'``): converges on table1, table2,
+    obstacle, table3_heel_up (15 embedding, 27 walk steps, 15.8 s jit, against 224, 46 and
+    42 s from the target step) and table5_flexed_knee, fails in the embedding on
+    table4_swing_ankle; with the target's end rates the joint walk fails from 0.17, 0.30
+    and 0.35 m on table1 and converges from 0.40 m. A value >= the step length (first
+    problem at the target step, the walk in c, r, eps, obstacle) converges on the same five
     and fails on table4_swing_ankle (see ``solver``)."""
     first_problem: FirstProblem = "embedding"
     """How the walk's first problem is solved without any outside guess: 'embedding' (the
@@ -116,6 +121,26 @@ class PMPOptions:
     the natural walk stalls on table3_heel_up (s = 0.83, Newton stagnating as near a
     turning point in s), the arclength walk gets through in 46 steps; table5 converges
     with both (table1, table2 converged with the natural walk at c = 1)."""
+    walk_schedule: WalkSchedule = "auto"
+    """How the walk from a short first step (``continuation_start_m`` < the step length)
+    moves the data: 'joint' (one parameter s moves the step length, c, eps, r and obstacle
+    together, see ``solver``), 'staged' (first the step length alone, L0 -> L, by
+    pseudo-arclength continuation at the first problem's c, eps and r; then at the target
+    step the walk of c, eps, r and obstacle as from a first problem at the target step) or
+    'auto': 'staged' when the walk is natural (an obstacle height is walked, see
+    ``walk``), 'joint' otherwise. Measured from 0.17 m: with ``walk_end_rates='kept'``
+    on table1 'joint' stalls (s = 0.09 after 200 steps) and 'staged' converges (73
+    length-walk steps, 536 Newton, 112 s); with 'scaled' both converge on table1, table2
+    and table3_heel_up, 'joint' with less work (table1: 26 walk steps, 123 Newton, 37 s,
+    against 26 + 7 steps, 140 Newton, 44 s), while on the obstacle 'joint' stalls at
+    s = 0.97 and 'staged' converges (29 + 19 problems, 246 s; see ``solver``)."""
+    walk_end_rates: EndRates = "scaled"
+    """End joint rates of the walk's shorter steps: 'kept' (the scenario's dq1, dq2, dq6 at
+    every step length) or 'scaled' (multiplied by L / L_target, like the hip travel, so
+    that a short step starts and ends as slowly as it travels: on table1 at 0.17 m the
+    hip's end speed is then 0.40 m/s for a mean 0.37 m/s, against 1.2 m/s with 'kept').
+    'scaled' makes the joint walk from 0.17 m converge on table1, table2, table3_heel_up
+    and table5 (see ``solver``); at the target step both are the same."""
     continuation_ds: float = 0.25
     """First increment of the walk parameter s in [0, 1]; halved on failure, grown by 1.5
     after an easy step."""
@@ -123,7 +148,8 @@ class PMPOptions:
     """Give up the walk when the increment falls below this."""
     max_continuation_steps: int = 200
     """Upper bound on continuation problems solved (successes and retries; arclength
-    steps, accepted and rejected, with walk='arclength'). table3_heel_up takes 46."""
+    steps, accepted and rejected, with walk='arclength'; the length walk of
+    ``walk_schedule='staged'`` has as many again). table3_heel_up takes 46."""
     jit: bool = False
     """Compile the shooting functions with CasADi's JIT (gcc): slower setup, faster solve
     (measured: one residual and Jacobian 0.21 -> 0.04 s on table3, 0.80 -> 0.25 s on table5;
@@ -159,6 +185,12 @@ class PMPOptions:
         if self.walk not in ("auto", "natural", "arclength"):
             raise MethodError("PMPOptions.walk must be 'auto', 'natural' or 'arclength', "
                               f"got {self.walk!r}")
+        if self.walk_schedule not in ("auto", "joint", "staged"):
+            raise MethodError("PMPOptions.walk_schedule must be 'auto', 'joint' or 'staged', "
+                              f"got {self.walk_schedule!r}")
+        if self.walk_end_rates not in ("kept", "scaled"):
+            raise MethodError("PMPOptions.walk_end_rates must be 'kept' or 'scaled', "
+                              f"got {self.walk_end_rates!r}")
         if self.first_problem not in ("embedding", "neutral"):
             raise MethodError("PMPOptions.first_problem must be 'embedding' or 'neutral', "
                               f"got {self.first_problem!r}")

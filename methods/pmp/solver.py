@@ -3,9 +3,12 @@
 Continuation (guess='continuation'), the paper's way, with no outside guess. The paper
 starts from a ~10 cm step. Intermediate steps keep the scenario's ratio P = hip travel /
 step length (hip speed scaled with L), so that the end-posture rule of ``Problem`` applies
-along the way. Even so a step shorter than about 0.2 m has no end posture (no q1 gives
-equal reach at 0.10 m; the toe-off posture leaves the joint bounds at 0.15 m: ``Problem``
-raises), so the walk starts at the shortest step length >= ``continuation_start_m``,
+along the way, and with ``walk_end_rates='scaled'`` (default) also the end joint rates
+dq1, dq2, dq6 are scaled by L / L_target (the paper: "solved iteratively for increasing
+boundary values"), so that a short step starts and ends about as fast as it travels.
+Even so a step shorter than about 0.2 m has no end posture (no q1 gives equal reach at
+0.10 m; the toe-off posture leaves the joint bounds at 0.15 m: ``Problem`` raises), so the
+walk starts at the shortest step length >= ``continuation_start_m``,
 scanned down from the target in 1 cm steps, for which the end postures exist. The first
 problem has the penalty multiplier r = ``continuation_r_start``, no obstacle and the
 smoothing ``embedding_eps``; it is solved (``first_problem``) either by the end-state
@@ -14,10 +17,12 @@ from x0 with w = 0, hence u = 0, is an exact extremal for its own end state; its
 is walked to x_f by pseudo-arclength continuation, which passes the fold where a plain walk
 in the target stops) or by Newton from the neutral guess (``Problem.initial_guess`` states,
 costates w_p = xi nu u of its holding torques, w_q = 0). Then one parameter s in [0, 1]
-walks the data to the target: step length linearly, log r linearly, obstacle height
-linearly from 0, eps linearly to ``smoothing[0]`` at s = ``eps_walk_end``; each solution
-seeds the next through a secant predictor in s. At the target the smoothing schedule is
-walked to its end.
+walks the data to the target: step length (and end rates) linearly, log r linearly,
+obstacle height linearly from 0, eps linearly to ``smoothing[0]`` at s = ``eps_walk_end``;
+each solution seeds the next through a secant predictor in s. With
+``walk_schedule='staged'`` the step length (and end rates) is walked first alone, at the
+first problem's c, r and eps (``_length_walk``, pseudo-arclength), then the rest from the
+target step as above. At the target the smoothing schedule is walked to its end.
 
 The first problem of the walk (``first_problem='embedding'``) has its torque bounds widened
 by ``embedding_torque_scale`` = c (|Q_i| <= c Q_max,i, the control law c Sat(w / (c xi nu)),
@@ -30,8 +35,9 @@ chooses). With ``jit`` only the systems equal to the target's are compiled.
 Status (measured at d1d36e2 + this change; 2 cores shared with two other engineers'
 jobs, so times are loaded; "jit": compiled maps from the disk cache, compile excluded
 unless said; J_r of the hybrid route, collocation-paper N = 200 then guess='costate', in
-brackets). Defaults: start at the target step, embedding of the passive motion at c = 5,
-r = 1, eps = 0.05; walk 'auto'.
+brackets). Start at the target step (``continuation_start_m`` >= L, as the comparisons'
+pmp-continuation spec sets; the default 0.10 starts from the short step, next table),
+embedding of the passive motion at c = 5, r = 1, eps = 0.05; walk 'auto'.
 
   scenario        embedding  walk  Newton  time             residual  J_r (hybrid J_r)
   table1          36         7     150     26.5 s interp.   4e-14     0.034619 (0.069611)
@@ -55,6 +61,49 @@ table3_heel_up needs 26 embedding steps instead of 224 (47 problems, 281 Newton
 iterations, 22 s jit, the same J_r 1.461044), but table1 fails (lambda 0.18 in 400 steps,
 J_r 3e5: the path leaves the tame region), hence 'passive' stays the default.
 
+From the short step (the paper's start; ``continuation_start_m`` = 0.10, i.e. the
+shortest step with end postures, L0 = 0.17 m, 0.18 m on table3_heel_up; defaults
+``walk_end_rates='scaled'``, ``walk_schedule='auto'``: 'staged' for the obstacle, 'joint'
+otherwise; measured at ef6baf1 + this change under the load of two other engineers' jobs,
+load average 2.4-4.6 on 2 cores; the target-step route of table1 rerun at that load: 36,
+7, 150, 41.6 s):
+
+  scenario        embedding  walk        Newton  time             residual  J_r
+  table1          10         26          123     37.1 s interp.   1e-10     0.034619
+  table2          10         31          146     44.5 s interp.   4e-13     0.063070
+  obstacle        10         29 + 19 n.  477     246.1 s interp.  2e-11     0.119114
+  table3_heel_up  15         27          141     15.8 s jit       7e-13     1.461044
+  table4          fails in the embedding (lambda 1.4e-4 in 400 steps, 557 s jit)
+  table5          185        32          889     340.9 s jit      4e-13     0.199178
+
+(walk: its steps tried, as above; "29 + 19 n.": 29 arclength steps of the step length,
+then 19 natural-walk problems at the target step; table1 rerun by ``bench.continuation``
+at load average 1.5: the same 123 Newton iterations in 18.6 s.) Every converged run ends on the
+extremal of the target-step route (J_r equal to the digits shown; on table1 to 4e-11
+relative). The short, slow first step is closer to its passive motion than the target step
+(10-15 embedding steps instead of 36-224), except on table5 (185 against 118); on table4
+the passive short step whips the swing foot round even more (q6 = 4931 deg at t = T,
+3526 deg for the target step).
+
+Schedules and end rates compared (the same start, load and commit):
+- 'joint' with scaled rates on the obstacle (natural walk of L, c, eps, r and height
+  together) stalls at s = 0.974 (c = 1, r ~ 7e4; 16 problems, 394 Newton, 269 s); hence
+  'auto' stages it. 'staged' on the others: table1 10 + 26 + 7 steps (embedding, length
+  walk, walk at the target step), 140 Newton, 44.2 s; table2 10 + 29 + 14, 192 Newton,
+  67.5 s; table3_heel_up 15 + 21 + 46, 307 Newton, 27.8 s jit: the same extremals, more
+  work than 'joint'.
+- With the target's end rates (``walk_end_rates='kept'``) a short step starts and ends
+  with the target's dq1: on table1 at L = 0.17 m the hip starts and ends at 1.2 m/s but
+  travels at a mean 0.37 m/s (scaled: 0.40 m/s), so the walk's motions brake and
+  reaccelerate the stance leg hard. The joint walk then fails on table1 from 0.17 m
+  (below), 0.30 m (stalled at s = 0.19 after its 200 steps, J_r 5e4 there, 228 s) and
+  0.35 m (stopped at s = 0.2500005, the arclength step below 1e-5 right at the kink of
+  c(s) at s = ``torque_walk_end``, J_r 3e3 there, 97 walk steps, 178 s), and converges from
+  0.40 m (27 embedding and 24 walk steps, 181 Newton, 55 s, the same J_r). The staged
+  walk converges with kept rates: table1 from 0.17 m in 59 embedding, 73 length-walk (two
+  turning points in s near s = 0.066) and 7 walk steps, 536 Newton, 112 s; table2 in 116,
+  74 and 14 steps, 821 Newton, 188 s; both on the same extremals.
+
 What fails, and why (measured):
 - table3_heel_up at c = 1 (the paper's bounds in the first problem): the embedding path
   runs to the edge of the reachable set of the saturated controls (every control
@@ -72,11 +121,13 @@ What fails, and why (measured):
   0.006 at r = 1000 (700 steps, 489 s). So the no-guess route
   still fails there: the intermediate trajectories are far from any tame motion (J_r 1e5
   at r = 1 on the way) and the embedding runs out of steps.
-- A short first step (table1, ``continuation_start_m`` = 0.17, interpreted): at c = 5 the
-  first problem now converges (59 embedding steps), but the arclength walk in L, c, eps
-  and r runs out of its 200 steps at s = 0.0875 (J_r 2e4 on the way: the intermediate
-  motions go wild), 1026 Newton iterations, 204 s. At c = 1 the first problem itself
-  failed (L0 = 0.17 m and 0.30 m: lambda 0.42 / 0.56 in 120 arclength steps).
+- A short first step with the target's end rates (table1, ``continuation_start_m`` =
+  0.17, ``walk_end_rates='kept'``, interpreted): at c = 5 the first problem converges (59
+  embedding steps), but the joint arclength walk in L, c, eps and r runs out of its 200
+  steps at s = 0.0875 (J_r 2e4 on the way: the intermediate motions go wild), 1026 Newton
+  iterations, 204 s (the staged walk or scaled end rates get through, above). At c = 1 the
+  first problem itself failed (L0 = 0.17 m and 0.30 m: lambda 0.42 / 0.56 in 120
+  arclength steps).
 - With eps walked to 0 only at s = 1 (``eps_walk_end`` = 1) table2 and obstacle stall at
   s = 0.99 (natural walk, c = 1); lowering eps at r = 1e5 diverges.
 """
@@ -181,11 +232,16 @@ def _stages(sp, y, r, options, history, label, schedule, bound=1.0):
     return out, its
 
 
-def _short_step(target, L: float, **changes):
+def _short_step(target, L: float, rates: str, **changes):
     """The target scenario with step length L and the hip travel scaled with it (the ratio
-    P = hip travel / L kept, so that the end postures exist on the way)."""
-    return dataclasses.replace(target, step_length=L,
-                               hip_speed=target.hip_speed * L / target.step_length, **changes)
+    P = hip travel / L kept, so that the end postures exist on the way); with rates='scaled'
+    the end joint rates dq1, dq2, dq6 are scaled by L / L_target too
+    (``PMPOptions.walk_end_rates``)."""
+    a = L / target.step_length
+    if rates == "scaled":
+        changes.update(dq1=tuple(a * v for v in target.dq1), dq2=tuple(a * v for v in target.dq2),
+                       dq6=tuple(a * v for v in target.dq6))
+    return dataclasses.replace(target, step_length=L, hip_speed=target.hip_speed * a, **changes)
 
 
 def _eps_at(options: PMPOptions, s: float) -> float:
@@ -203,23 +259,32 @@ def _bound_at(options: PMPOptions, s: float) -> float:
     return math.exp((1.0 - a) * math.log(c0))
 
 
-def _scenario_at(target, L0, r0, s):
+def _scenario_at(target, L0, r0, s, rates):
+    if s == 1.0:
+        return target
     pen = target.penalty
     r = math.exp(math.log(r0) + s * (math.log(pen.r) - math.log(r0)))
     return _short_step(
-        target, L0 + s * (target.step_length - L0),
+        target, L0 + s * (target.step_length - L0), rates,
         obstacle_height=s * target.obstacle_height,
         penalty=dataclasses.replace(pen, r=r),
     )
 
 
-def _start_length(target, start_m: float) -> float:
+def _length_at(target, L0, r0, s, rates):
+    """Scenario of the staged walk's first stage at s: only the step length (and with
+    rates='scaled' the end rates) walked, at the first problem's r and no obstacle."""
+    return _short_step(target, L0 + s * (target.step_length - L0), rates, obstacle_height=0.0,
+                       penalty=dataclasses.replace(target.penalty, r=r0))
+
+
+def _start_length(target, start_m: float, rates: str) -> float:
     L = target.step_length
     best = L
     k = 1
     while L - 0.01 * k >= start_m - 1e-12:
         try:
-            Problem(_short_step(target, L - 0.01 * k, obstacle_height=0.0))
+            Problem(_short_step(target, L - 0.01 * k, rates, obstacle_height=0.0))
         except GaitbenchError:
             break
         best = L - 0.01 * k
@@ -230,12 +295,12 @@ def _start_length(target, start_m: float) -> float:
 def continuation(problem: Problem, options: PMPOptions, history: list[dict], stats: dict):
     """The paper's walk from a short step; returns (sp, outcome) at the target data."""
     target = problem.scenario
-    L0 = _start_length(target, options.continuation_start_m)
+    rates = options.walk_end_rates
+    L0 = _start_length(target, options.continuation_start_m, rates)
     r0 = min(options.continuation_r_start, target.penalty.r)
     stats["continuation_start_m"] = L0
-    s, ds = 0.0, options.continuation_ds
     prob = problem if L0 == target.step_length and r0 == target.penalty.r and \
-        not target.obstacle_height else Problem(_scenario_at(target, L0, r0, 0.0))
+        not target.obstacle_height else Problem(_scenario_at(target, L0, r0, 0.0, rates))
     sp = shooting_problem(prob, options, problem)
     stats["continuation_steps"] = 1
     if options.first_problem == "embedding":
@@ -257,9 +322,29 @@ def continuation(problem: Problem, options: PMPOptions, history: list[dict], sta
     walk = options.walk
     if walk == "auto":
         walk = "natural" if target.obstacle_height > 0 else "arclength"
+    schedule = options.walk_schedule
+    if schedule == "auto":
+        schedule = "staged" if walk == "natural" else "joint"
+    if schedule == "staged" and L0 < target.step_length:
+        sp, out = _length_walk(problem, options, target, L0, r0, out, history, stats)
+        if not out.converged:
+            return sp, out
+        L0 = target.step_length
     stats["walk"] = walk
+    stats["walk_schedule"] = schedule
     if walk == "arclength":
-        return _arclength_walk(problem, options, target, L0, r0, out, history, stats)
+        def data(s):
+            sc = _scenario_at(target, L0, r0, s, rates)
+            return sc, parameters(_eps_at(options, s), sc.penalty.r, _bound_at(options, s))
+
+        return _arclength_walk(problem, options, data, out, history, stats)
+    return _natural_walk(problem, options, target, L0, r0, sp, out, history, stats)
+
+
+def _natural_walk(problem, options, target, L0, r0, sp, out, history, stats):
+    """The walk s: 0 -> 1 by Newton at fixed s (``walk='natural'``), each solution seeding
+    the next through a secant predictor in s; the increment halved on failure."""
+    s, ds = 0.0, options.continuation_ds
     pts = [(0.0, out.y)]
     while s < 1.0:
         if stats["continuation_steps"] >= options.max_continuation_steps:
@@ -269,7 +354,7 @@ def continuation(problem: Problem, options: PMPOptions, history: list[dict], sta
         if len(pts) > 1:
             (s_a, y_a), (s_b, y_b) = pts[-2], pts[-1]
             y_pred = y_b + (y_b - y_a) * (s_new - s_b) / (s_b - s_a)
-        sc = _scenario_at(target, L0, r0, s_new)
+        sc = _scenario_at(target, L0, r0, s_new, options.walk_end_rates)
         stats["continuation_steps"] += 1
         try:
             prob_new = problem if s_new == 1.0 else Problem(sc)
@@ -294,23 +379,23 @@ def continuation(problem: Problem, options: PMPOptions, history: list[dict], sta
     return sp, out
 
 
-def _arclength_walk(problem, options, target, L0, r0, out, history, stats):
-    """The walk s: 0 -> 1 by pseudo-arclength continuation in (y, s) (``walk='arclength'``),
-    which passes turning points in s where the natural walk stops; dH/ds by a forward
-    difference (step 1e-6) of the residual. Returns (sp, outcome) at s = 1."""
-    problems: dict[float, ShootingProblem] = {}
+def _follow(problem, options, data, y0, history, label, max_steps):
+    """Pseudo-arclength continuation in (y, s) of the shooting equations of the scenarios
+    and parameters ``data(s)`` = (scenario, par) from (y0, 0) past s = 1
+    (``embedding.follow_path``); dH/ds by a forward difference (step 1e-6) of the
+    residual. Returns the ``PathOutcome`` and the (cached) map s -> (sp, par)."""
+    problems: dict[float, tuple[ShootingProblem, np.ndarray]] = {}
 
     def at(s: float) -> tuple[ShootingProblem, np.ndarray]:
         if s not in problems:
             if len(problems) > 4:
                 problems.clear()
-            sc = _scenario_at(target, L0, r0, s)
-            prob = problem if s == 1.0 else Problem(sc)
-            problems[s] = shooting_problem(prob, options, problem)
-        sc_r = math.exp(math.log(r0) + s * (math.log(target.penalty.r) - math.log(r0)))
-        return problems[s], parameters(_eps_at(options, s), sc_r, _bound_at(options, s))
+            sc, par = data(s)
+            prob = problem if sc is problem.scenario else Problem(sc)
+            problems[s] = (shooting_problem(prob, options, problem), par)
+        return problems[s]
 
-    N = out.y.size
+    N = y0.size
 
     def H(v):
         s = float(v[N])
@@ -323,8 +408,46 @@ def _arclength_walk(problem, options, target, L0, r0, out, history, stats):
         dr = (sp_d.residual_only(v[:N], par_d) - r) / 1e-6
         return r, np.hstack([J, dr[:, None]])
 
-    path = follow_path(H, np.concatenate([out.y, [0.0]]), history, "walk",
-                       _eps_at(options, 0.0), max_steps=options.max_continuation_steps)
+    return follow_path(H, np.concatenate([y0, [0.0]]), history, label,
+                       float(data(0.0)[1][0]), max_steps=max_steps), at
+
+
+def _length_walk(problem, options, target, L0, r0, out, history, stats):
+    """First stage of ``walk_schedule='staged'``: the step length alone (with
+    ``walk_end_rates='scaled'`` also the end rates) walked L0 -> L by pseudo-arclength
+    continuation at the first problem's eps, r and torque-bound scale; returns (sp,
+    outcome) at the target step length, solved to ``stage_tol``."""
+    par0 = parameters(_eps_at(options, 0.0), r0, _bound_at(options, 0.0))
+    rates = options.walk_end_rates
+
+    def data(s):
+        return _length_at(target, L0, r0, s, rates), par0
+
+    path, at = _follow(problem, options, data, out.y, history, "length walk",
+                       options.max_continuation_steps)
+    stats["length_walk_steps"] = path.steps
+    stats["length_walk_s"] = path.lam
+    stats["continuation_steps"] += path.steps
+    stats["newton_iterations"] += path.iterations
+    N = out.y.size
+    if path.reason:
+        sp, _ = at(float(path.v[N]))
+        reason = f"length walk stalled at s={path.v[N]:.4g}: arclength {path.reason}"
+        return sp, dataclasses.replace(out, y=path.v[:N], converged=False, reason=reason)
+    sp, _ = at(1.0)
+    res, its = _stages(sp, path.at_one(), r0, options, history, "length walk s=1",
+                       [_eps_at(options, 0.0)], _bound_at(options, 0.0))
+    stats["newton_iterations"] += its
+    return sp, res
+
+
+def _arclength_walk(problem, options, data, out, history, stats):
+    """The walk s: 0 -> 1 of ``data(s)`` = (scenario, par) by pseudo-arclength continuation
+    in (y, s) (``walk='arclength'``), which passes turning points in s where the natural walk
+    stops. Returns (sp, outcome) at s = 1."""
+    path, _ = _follow(problem, options, data, out.y, history, "walk",
+                      options.max_continuation_steps)
+    N = out.y.size
     stats["continuation_steps"] += path.steps
     stats["newton_iterations"] += path.iterations
     stats["walk_s"] = path.lam
@@ -332,8 +455,7 @@ def _arclength_walk(problem, options, target, L0, r0, out, history, stats):
     if path.reason:
         reason = f"continuation stalled at s={path.v[N]:.4g}: arclength {path.reason}"
         return sp, dataclasses.replace(out, y=path.v[:N], converged=False, reason=reason)
-    r1 = target.penalty.r
-    out, its = _stages(sp, path.at_one(), r1, options, history, "s=1",
+    out, its = _stages(sp, path.at_one(), problem.scenario.penalty.r, options, history, "s=1",
                        [_eps_at(options, 1.0)], _bound_at(options, 1.0))
     stats["newton_iterations"] += its
     return sp, out
