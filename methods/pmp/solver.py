@@ -85,6 +85,16 @@ relative). The short, slow first step is closer to its passive motion than the t
 the passive short step whips the swing foot round even more (q6 = 4931 deg at t = T,
 3526 deg for the target step).
 
+Paired on a quiet machine (load average 0.2-1, the other jobs idle; same commit, default
+options; short step against target step, Newton iterations in brackets):
+
+  scenario        short step             target step
+  table1          19.8 s interp. (123)   23.5 s interp. (150)
+  table2          24.2 s interp. (146)   29.5 s interp. (198)
+  obstacle        140.7 s interp. (477)  150.8 s interp. (483)
+  table3_heel_up  5.6 s jit (141)        25.2 s jit (1135)
+  table5          137.5 s jit (889)      88.1 s jit (525)
+
 Schedules and end rates compared (the same start, load and commit):
 - 'joint' with scaled rates on the obstacle (natural walk of L, c, eps, r and height
   together) stalls at s = 0.974 (c = 1, r ~ 7e4; 16 problems, 394 Newton, 269 s); hence
