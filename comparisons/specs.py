@@ -50,11 +50,12 @@ SPECS: dict[str, MethodLabel] = {
                     "PMP shooting (paper section 4) from collocation-paper's states and "
                     "multipliers (hybrid guess)"),
         MethodLabel("pmp-continuation", "pmp",
-                    {"guess": "continuation", "continuation_start_m": 10.0},
-                    description="PMP shooting with no outside guess: passive-motion "
-                    "embedding with widened torque bounds, then the paper's walk in the "
-                    "bounds, r, eps and obstacle height at the target step (from a short "
-                    "step the walk stalls here)"),
+                    {"guess": "continuation", "jit": "auto"},
+                    description="PMP shooting with no outside guess, the paper's route: "
+                    "the shortest step with end postures (0.17-0.18 m) solved first "
+                    "(passive-motion embedding, torque bounds widened 5x), then walked to "
+                    "the target step, bounds, r, eps and obstacle height (5-dof systems "
+                    "compiled)"),
         MethodLabel("collocation-paper", "collocation",
                     {"formulation": "paper", "scheme": "hermite-simpson"},
                     description="collocation of the paper's penalised problem (eq. 32), HS"),

@@ -134,3 +134,16 @@ def test_residual_only_is_the_residual_of_the_jacobian_evaluation():
     y = passive_unknowns(sp, par) + 0.01
     np.testing.assert_allclose(sp.residual_only(y, par), sp.residual(y, par)[0],
                                rtol=1e-12, atol=1e-12)
+
+
+def test_jit_auto_compiles_only_the_five_dof_systems():
+    """jit='auto' compiles the 5-dof systems (Tables IV, V) and interprets the 4-dof ones;
+    a value outside True, False, 'auto' is refused by name."""
+    from gaitbench.methods.pmp.options import PMPOptions
+    from gaitbench.methods.registry import MethodError
+
+    auto = PMPOptions(jit="auto")
+    assert [auto.compiles(n) for n in (4, 5)] == [False, True]
+    assert PMPOptions(jit=True).compiles(4) and not PMPOptions().compiles(5)
+    with pytest.raises(MethodError, match="PMPOptions.jit"):
+        PMPOptions(jit="yes")

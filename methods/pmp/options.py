@@ -150,13 +150,23 @@ class PMPOptions:
     """Upper bound on continuation problems solved (successes and retries; arclength
     steps, accepted and rejected, with walk='arclength'; the length walk of
     ``walk_schedule='staged'`` has as many again). table3_heel_up takes 46."""
-    jit: bool = False
+    jit: bool | Literal["auto"] = False
     """Compile the shooting functions with CasADi's JIT (gcc): slower setup, faster solve
     (measured: one residual and Jacobian 0.21 -> 0.04 s on table3, 0.80 -> 0.25 s on table5;
     gcc takes ~80 s / ~100 s per scenario once, then ``compiled.cache_dir`` keeps it). In a
-    walk only the systems equal to the target's are compiled."""
+    walk only the systems equal to the target's are compiled. 'auto': only the systems with
+    five or more active joints (K = 40, 400 RK4 steps by default), whose interpreted runs
+    are long enough to repay gcc. Measured with the target-step route, an empty cache, load
+    ~4 (two other engineers' jobs), jit=True against interpreted at load 1.8-2.9: table1
+    299 s (gcc included) against 69 s, obstacle 688 against 290 s (the walked obstacle
+    heights stay interpreted), table3 321 against 297 s, table4 432 against 1056 s (both
+    fail the same way), table5 128 against 374 s."""
     extra: dict[str, Any] = field(default_factory=dict)
     """Pass-through options for the CasADi Functions (e.g. {'jit_options': {...}})."""
+
+    def compiles(self, n: int) -> bool:
+        """Whether the shooting functions of a problem with n active joints are compiled."""
+        return self.jit is True or (self.jit == "auto" and n >= 5)
 
     def mesh(self, n: int) -> tuple[int, int]:
         """(K shooting intervals, RK4 steps) for a problem with n active joints."""
@@ -188,6 +198,8 @@ class PMPOptions:
         if self.walk_schedule not in ("auto", "joint", "staged"):
             raise MethodError("PMPOptions.walk_schedule must be 'auto', 'joint' or 'staged', "
                               f"got {self.walk_schedule!r}")
+        if self.jit not in (True, False, "auto"):
+            raise MethodError(f"PMPOptions.jit must be True, False or 'auto', got {self.jit!r}")
         if self.walk_end_rates not in ("kept", "scaled"):
             raise MethodError("PMPOptions.walk_end_rates must be 'kept' or 'scaled', "
                               f"got {self.walk_end_rates!r}")

@@ -183,7 +183,8 @@ def shooting_problem(problem: Problem, options: PMPOptions,
     the system at every step, and gcc would take ~80 s for each one.
     """
     nodes, steps = options.mesh(problem.n)
-    jit = options.jit and (target is None or system_key(problem) == system_key(target))
+    same = target is None or system_key(problem) == system_key(target)
+    jit = options.compiles(problem.n) and same
     sysm = get_system(problem, steps // nodes, jit, options.extra)
     m = problem.model
     return ShootingProblem(sysm, m.scale_state(problem.x0), m.scale_state(problem.xf),
