@@ -75,7 +75,7 @@ def _add_run(sub) -> None:
         "so an interrupted suite resumes where it stopped; a failing run is a row.",
         epilog=f"suites:\n{suites}\n\nmethod labels (LABEL or LABEL:key=value,...):\n{labels}"
         "\n\nexamples:\n"
-        "  gaitbench run                 the paper suite: 36 runs, about 45 min in one process\n"
+        "  gaitbench run                 the paper suite: 36 runs, about 27 min in one process\n"
         "  gaitbench run smoke --out /tmp/smoke\n"
         "  gaitbench run table1 my_step.toml --methods collocation-hard-hs:N=50,pmp\n"
         "  gaitbench run paper --jobs 2\n"
