@@ -98,6 +98,22 @@ run above reports Solve_Succeeded and every SCP run converged.
   (-4.0 %, cheaper). All of these are different local optima of one non-convex NLP,
   each first-order optimal for both solvers; none of the gaps is SCP failing to
   converge to a KKT point.
+- From the same start as collocation ``hard`` (the paper formulation's trapezoidal
+  solution on the same N, which ``hard`` solves first; the bench's ``scp_same_start_*``
+  columns; Clarabel, defaults, load ~1.5, 2026-12-15) SCP needs far fewer iterations and
+  lands within 1 % of collocation's optimum on four of six cases:
+
+      case         J colloc   SCP same start  it   s     gap
+      table1 20    0.0744244  0.0737806       14   0.25  -0.86 %
+      table2 20    0.121409   0.129658         8   0.13  +6.8 %
+      obstacle 20  0.122252   0.122252        10   0.19  +5e-7
+      table1 50    0.0754466  0.0723460       97   3.4   -4.1 %
+      table2 50    0.122016   0.121969        43   1.5   -0.04 %
+      obstacle 50  0.121114   0.121115        17   0.56  +8e-6
+
+  table2 N=20 is the one case where SCP ends above collocation from the same start (a
+  local optimum 6.8 % higher); on table1 N=50 it ends 4.1 % below (its cheaper optimum
+  of the runs above).
 """
 
 from __future__ import annotations
@@ -195,6 +211,10 @@ def _collocation(problem, N, res, sub, opt) -> dict:
     ipopt_at = ipopt_reference(mesh, Xc, Uc, WARM_START)
     scp_at = scvx(sub, Xc, Uc, opt)
     J = col.stats["objective"]
+    # SCP from collocation's own start: the paper formulation on the same scheme and N,
+    # which collocation ``hard`` solves first (``homotopy_direct_first``).
+    paper = solve(problem, "collocation", CollocationOptions(**{**base, "formulation": "paper"}))
+    same = solve(problem, "scp", opt, guess=paper)
     return {
         "colloc_at_scp_cost_diff": _rel(at.stats["objective"], res.stats["objective"]),
         "colloc_at_scp_inf_pr": first.get("inf_pr"),
@@ -207,6 +227,9 @@ def _collocation(problem, N, res, sub, opt) -> dict:
         "ipopt_at_colloc_change": _rel(ipopt_at.cost, J),
         "scp_at_colloc_status": scp_at.status, "scp_at_colloc_iter": scp_at.stats["iterations"],
         "scp_at_colloc_change": _rel(scp_at.stats["objective"], J),
+        "scp_same_start_status": same.status, "scp_same_start_iter": same.stats["iterations"],
+        "scp_same_start_s": same.stats["total_s"],
+        "scp_same_start_gap": _rel(same.stats["objective"], J),
     }
 
 
