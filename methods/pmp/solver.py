@@ -128,7 +128,9 @@ What fails, and why (measured):
   there makes no progress (lambda 3e-4 in 500 steps, 700 s). From the neutral guess
   (embedding_start='neutral') lambda reaches 0.10 in 400 steps at r = 1 (366 s), 0.65 at
   r = 100 (328 s; allowed 1000 steps it had not reached lambda = 1 after 840 s) and
-  0.006 at r = 1000 (700 steps, 489 s). So the no-guess route
+  0.006 at r = 1000 (700 steps, 489 s). From the short step (0.17 m, scaled end rates)
+  with the neutral start at r = 100, jit, 1000 embedding steps: lambda 0.74 when the steps
+  ran out (4335 Newton iterations, 964 s, load ~1). So the no-guess route
   still fails there: the intermediate trajectories are far from any tame motion (J_r 1e5
   at r = 1 on the way) and the embedding runs out of steps.
 - A short first step with the target's end rates (table1, ``continuation_start_m`` =
