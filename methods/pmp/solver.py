@@ -21,7 +21,7 @@ walks the data to the target: step length (and end rates) linearly, log r linear
 obstacle height linearly from 0, eps linearly to ``smoothing[0]`` at s = ``eps_walk_end``;
 each solution seeds the next through a secant predictor in s. With
 ``walk_schedule='staged'`` the step length (and end rates) is walked first alone, at the
-first problem's c, r and eps (``_length_walk``, pseudo-arclength), then the rest from the
+first problem's c, r and eps (pseudo-arclength, ``_arclength_walk``), then the rest from the
 target step as above. At the target the smoothing schedule is walked to its end.
 
 The first problem of the walk (``first_problem='embedding'``) has its torque bounds widened
@@ -284,13 +284,6 @@ def _scenario_at(target, L0, r0, s, rates):
     )
 
 
-def _length_at(target, L0, r0, s, rates):
-    """Scenario of the staged walk's first stage at s: only the step length (and with
-    rates='scaled' the end rates) walked, at the first problem's r and no obstacle."""
-    return _short_step(target, L0 + s * (target.step_length - L0), rates, obstacle_height=0.0,
-                       penalty=dataclasses.replace(target.penalty, r=r0))
-
-
 def _start_length(target, start_m: float, rates: str) -> float:
     L = target.step_length
     best = L
@@ -306,18 +299,18 @@ def _start_length(target, start_m: float, rates: str) -> float:
 
 
 def continuation(problem: Problem, options: PMPOptions, history: list[dict], stats: dict):
-    """The paper's walk from a short step; returns (sp, outcome) at the target data."""
+    """The paper's walk from a short step; returns its outcome at the target data (the
+    unknowns of ``shooting_problem(problem, options)``)."""
     target = problem.scenario
     rates = options.walk_end_rates
     L0 = _start_length(target, options.continuation_start_m, rates)
     r0 = min(options.continuation_r_start, target.penalty.r)
     stats["continuation_start_m"] = L0
-    prob = problem if L0 == target.step_length and r0 == target.penalty.r and \
-        not target.obstacle_height else Problem(_scenario_at(target, L0, r0, 0.0, rates))
+    prob = _problem_of(problem, _scenario_at(target, L0, r0, 0.0, rates))
     sp = shooting_problem(prob, options, problem)
     stats["continuation_steps"] = 1
+    par0 = parameters(_eps_at(options, 0.0), r0, _bound_at(options, 0.0))
     if options.first_problem == "embedding":
-        par0 = parameters(_eps_at(options, 0.0), r0, _bound_at(options, 0.0))
         start = neutral_unknowns(prob, sp) if options.embedding_start == "neutral" else None
         emb = end_state_embedding(sp, par0, options.stage_tol,
                                   options.max_iter, history,
@@ -331,7 +324,7 @@ def continuation(problem: Problem, options: PMPOptions, history: list[dict], sta
                            [_eps_at(options, 0.0)])
         stats["newton_iterations"] += its
     if not out.converged:
-        return sp, out
+        return out
     walk = options.walk
     if walk == "auto":
         walk = "natural" if target.obstacle_height > 0 else "arclength"
@@ -339,42 +332,57 @@ def continuation(problem: Problem, options: PMPOptions, history: list[dict], sta
     if schedule == "auto":
         schedule = "staged" if walk == "natural" else "joint"
     if schedule == "staged" and L0 < target.step_length:
-        sp, out = _length_walk(problem, options, target, L0, r0, out, history, stats)
+        # First stage: the step length alone (with rates='scaled' the end rates too), at
+        # the first problem's eps, r and torque-bound scale and no obstacle.
+        def length(s):
+            sc = _short_step(target, L0 + s * (target.step_length - L0), rates,
+                             obstacle_height=0.0,
+                             penalty=dataclasses.replace(target.penalty, r=r0))
+            return sc, par0
+
+        out = _arclength_walk(problem, options, length, out, history, stats,
+                              "length walk", "length walk s=1")
         if not out.converged:
-            return sp, out
+            return out
         L0 = target.step_length
     stats["walk"] = walk
     stats["walk_schedule"] = schedule
+
+    def data(s):
+        sc = _scenario_at(target, L0, r0, s, rates)
+        return sc, parameters(_eps_at(options, s), sc.penalty.r, _bound_at(options, s))
+
     if walk == "arclength":
-        def data(s):
-            sc = _scenario_at(target, L0, r0, s, rates)
-            return sc, parameters(_eps_at(options, s), sc.penalty.r, _bound_at(options, s))
-
-        return _arclength_walk(problem, options, data, out, history, stats)
-    return _natural_walk(problem, options, target, L0, r0, sp, out, history, stats)
+        return _arclength_walk(problem, options, data, out, history, stats, "walk", "s=1")
+    return _natural_walk(problem, options, data, out, history, stats)
 
 
-def _natural_walk(problem, options, target, L0, r0, sp, out, history, stats):
-    """The walk s: 0 -> 1 by Newton at fixed s (``walk='natural'``), each solution seeding
-    the next through a secant predictor in s; the increment halved on failure."""
+def _problem_of(problem: Problem, sc) -> Problem:
+    """``problem`` itself for its own scenario (``_scenario_at`` returns it at s = 1 and at
+    a first problem equal to the target), else the Problem of ``sc``."""
+    return problem if sc == problem.scenario else Problem(sc)
+
+
+def _natural_walk(problem, options, data, out, history, stats):
+    """The walk s: 0 -> 1 of ``data(s)`` = (scenario, par) by Newton at fixed s
+    (``walk='natural'``), each solution seeding the next through a secant predictor in s;
+    the increment halved on failure. Returns the outcome at s = 1."""
     s, ds = 0.0, options.continuation_ds
     pts = [(0.0, out.y)]
     while s < 1.0:
         if stats["continuation_steps"] >= options.max_continuation_steps:
-            return sp, dataclasses.replace(out, converged=False, reason="continuation_steps")
+            return dataclasses.replace(out, converged=False, reason="continuation_steps")
         s_new = min(1.0, s + ds)
         y_pred = pts[-1][1]
         if len(pts) > 1:
             (s_a, y_a), (s_b, y_b) = pts[-2], pts[-1]
             y_pred = y_b + (y_b - y_a) * (s_new - s_b) / (s_b - s_a)
-        sc = _scenario_at(target, L0, r0, s_new, options.walk_end_rates)
         stats["continuation_steps"] += 1
         try:
-            prob_new = problem if s_new == 1.0 else Problem(sc)
-            sp_new = shooting_problem(prob_new, options, problem)
-            r_new = sc.penalty.r
-            out_new, its = _stages(sp_new, y_pred, r_new, options, history, f"s={s_new:.4g}",
-                                   [_eps_at(options, s_new)], _bound_at(options, s_new))
+            sc, par = data(s_new)
+            sp_new = shooting_problem(_problem_of(problem, sc), options, problem)
+            out_new, its = _stages(sp_new, y_pred, sc.penalty.r, options, history,
+                                   f"s={s_new:.4g}", [par[0]], par[2])
             stats["newton_iterations"] += its
         except GaitbenchError:
             out_new = None
@@ -383,13 +391,13 @@ def _natural_walk(problem, options, target, L0, r0, sp, out, history, stats):
             if ds < options.continuation_min_ds:
                 reason = out_new.reason if out_new else "no end posture"
                 reason = f"continuation stalled at s={s:.4g}: {reason}"
-                return sp, dataclasses.replace(out, converged=False, reason=reason)
+                return dataclasses.replace(out, converged=False, reason=reason)
             continue
-        s, sp, out = s_new, sp_new, out_new
+        s, out = s_new, out_new
         pts.append((s, out.y))
         if its <= 4:
             ds *= 1.5
-    return sp, out
+    return out
 
 
 def _follow(problem, options, data, y0, history, label, max_steps):
@@ -404,8 +412,7 @@ def _follow(problem, options, data, y0, history, label, max_steps):
             if len(problems) > 4:
                 problems.clear()
             sc, par = data(s)
-            prob = problem if sc is problem.scenario else Problem(sc)
-            problems[s] = (shooting_problem(prob, options, problem), par)
+            problems[s] = (shooting_problem(_problem_of(problem, sc), options, problem), par)
         return problems[s]
 
     N = y0.size
@@ -425,53 +432,29 @@ def _follow(problem, options, data, y0, history, label, max_steps):
                        float(data(0.0)[1][0]), max_steps=max_steps), at
 
 
-def _length_walk(problem, options, target, L0, r0, out, history, stats):
-    """First stage of ``walk_schedule='staged'``: the step length alone (with
-    ``walk_end_rates='scaled'`` also the end rates) walked L0 -> L by pseudo-arclength
-    continuation at the first problem's eps, r and torque-bound scale; returns (sp,
-    outcome) at the target step length, solved to ``stage_tol``."""
-    par0 = parameters(_eps_at(options, 0.0), r0, _bound_at(options, 0.0))
-    rates = options.walk_end_rates
-
-    def data(s):
-        return _length_at(target, L0, r0, s, rates), par0
-
-    path, at = _follow(problem, options, data, out.y, history, "length walk",
-                       options.max_continuation_steps)
-    stats["length_walk_steps"] = path.steps
-    stats["length_walk_s"] = path.lam
-    stats["continuation_steps"] += path.steps
-    stats["newton_iterations"] += path.iterations
-    N = out.y.size
-    if path.reason:
-        sp, _ = at(float(path.v[N]))
-        reason = f"length walk stalled at s={path.v[N]:.4g}: arclength {path.reason}"
-        return sp, dataclasses.replace(out, y=path.v[:N], converged=False, reason=reason)
-    sp, _ = at(1.0)
-    res, its = _stages(sp, path.at_one(), r0, options, history, "length walk s=1",
-                       [_eps_at(options, 0.0)], _bound_at(options, 0.0))
-    stats["newton_iterations"] += its
-    return sp, res
-
-
-def _arclength_walk(problem, options, data, out, history, stats):
+def _arclength_walk(problem, options, data, out, history, stats, label, tag):
     """The walk s: 0 -> 1 of ``data(s)`` = (scenario, par) by pseudo-arclength continuation
-    in (y, s) (``walk='arclength'``), which passes turning points in s where the natural walk
-    stops. Returns (sp, outcome) at s = 1."""
-    path, _ = _follow(problem, options, data, out.y, history, "walk",
-                      options.max_continuation_steps)
-    N = out.y.size
+    in (y, s) (``walk='arclength'``, and the length stage of ``walk_schedule='staged'``),
+    which passes turning points in s where the natural walk stops; at s = 1 Newton to
+    ``stage_tol`` (history tag ``tag``). Stats: ``<label>_steps`` and ``<label>_s`` (the s
+    reached). Returns the outcome at s = 1."""
+    path, at = _follow(problem, options, data, out.y, history, label,
+                       options.max_continuation_steps)
+    key = label.replace(" ", "_")
+    stats[f"{key}_steps"] = path.steps
+    stats[f"{key}_s"] = path.lam
     stats["continuation_steps"] += path.steps
     stats["newton_iterations"] += path.iterations
-    stats["walk_s"] = path.lam
-    sp = shooting_problem(problem, options)
+    N = out.y.size
     if path.reason:
-        reason = f"continuation stalled at s={path.v[N]:.4g}: arclength {path.reason}"
-        return sp, dataclasses.replace(out, y=path.v[:N], converged=False, reason=reason)
-    out, its = _stages(sp, path.at_one(), problem.scenario.penalty.r, options, history, "s=1",
-                       [_eps_at(options, 1.0)], _bound_at(options, 1.0))
+        what = "continuation" if label == "walk" else label
+        reason = f"{what} stalled at s={path.v[N]:.4g}: arclength {path.reason}"
+        return dataclasses.replace(out, y=path.v[:N], converged=False, reason=reason)
+    sp, par = at(1.0)
+    res, its = _stages(sp, path.at_one(), data(1.0)[0].penalty.r, options, history, tag,
+                       [par[0]], par[2])
     stats["newton_iterations"] += its
-    return sp, out
+    return res
 
 
 def run(problem: Problem, options: PMPOptions, guess: SolveResult | None = None) -> SolveResult:
@@ -498,7 +481,7 @@ def _run(problem: Problem, options: PMPOptions, guess: SolveResult | None) -> So
     t_solve = time.perf_counter()
     try:
         if options.guess == "continuation":
-            sp_c, out = continuation(problem, options, history, stats)
+            out = continuation(problem, options, history, stats)
             schedule = options.smoothing[1:]
             y = out.y
             if out.converged and not schedule:  # the walk ended at stage tolerance only
