@@ -12,6 +12,24 @@ def test_options_name_the_allowed_values():
         CollocationOptions(scheme="simpson")
 
 
+def test_blas_threads_option_reaches_openblas_and_leaves_the_solution_alone():
+    """One BLAS thread (the default) against two at N = 400, where OpenBLAS uses the
+    second: the same IPOPT iterations and optimum; the count is set in the process."""
+    from gaitbench.methods.collocation.blas import blas_threads
+
+    problem = paper_problem("table1")
+    with pytest.raises(CollocationOptionsError, match="blas_threads"):
+        CollocationOptions(blas_threads=0)
+    res = {}
+    for n in (2, 1):
+        res[n] = run(problem, CollocationOptions(formulation="paper", N=400, blas_threads=n))
+        assert res[n].success, res[n].status
+        if blas_threads() is not None:  # casadi builds without a bundled OpenBLAS
+            assert blas_threads() == n
+    assert res[1].stats["iterations"] == res[2].stats["iterations"]
+    assert res[1].stats["objective"] == pytest.approx(res[2].stats["objective"], rel=1e-10)
+
+
 def test_failure_is_a_result_with_ipopt_status():
     res = run(paper_problem("table1"), CollocationOptions(formulation="paper", N=20, max_iter=2))
     assert not res.success

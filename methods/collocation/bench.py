@@ -99,7 +99,38 @@ the hard one more evenly (2.5-2.8x per doubling). Also tried at N = 400, no cure
 (differences within the load noise): MUMPS orderings (mumps_pivot_order 0 AMD, 2 AMF,
 4 PORD, 5 METIS, 6 QAMD against the automatic 7), and glibc malloc thresholds
 (MALLOC_MMAP_THRESHOLD_ / MALLOC_TRIM_THRESHOLD_ 4 GiB: system time 0.27 -> 0.08 s,
-total unchanged). Not resolved: a cache effect of the factor size is the remaining guess.
+total unchanged). Not resolved then: a cache effect of the factor size was the guess.
+
+Resolved 2026-12-15 on an idle machine (load 0.2-1.6, nothing else running; b7274f2 with
+``blas_threads`` added, ``--schemes hermite-simpson trapezoidal``): the jump is not in the
+problem. casadi's MUMPS calls casadi's own OpenBLAS, which runs one thread per core and
+uses the second once the dense fronts are large enough, from N = 400 on here (cpu time
+becomes 2x the wall time). On two cores that are shared (the suite's two workers, other
+engineers' jobs at load 3-4 when the tables above were taken) the second thread costs
+instead of saving. ``CollocationOptions.blas_threads`` (default 1, ``blas.py``) now sets
+it. Table I, idle, medians of 3 below N = 400 (1 above), wall s (cpu s); the one-thread
+column was run with OPENBLAS_NUM_THREADS=1, which the option matches (paper HS N = 1000:
+7.8 s wall, 7.8 s cpu through the option against 8.0 / 14.9 s without):
+
+    form  scheme  N     1 BLAS thread: cold  it  ms/it   warm  |  OpenBLAS default: cold  ms/it
+    paper HS      100   0.258 (0.258)  20   11.0   0.042  |   0.281 (0.281)   11.5
+    paper HS      200   0.795 (0.795)  33   21.8   0.110  |   0.845 (0.845)   23.2
+    paper HS      400   1.191 (1.191)  19   54.6   0.262  |   1.309 (2.409)   60.6
+    paper HS     1000   7.727 (7.725)  55  134.1   1.481  |   7.965 (14.77)  138.3
+    paper trap   1000   1.531 (1.530)  16   79.4   0.325  |
+    hard  HS      100   0.497 (0.497)  26   15.6   0.090  |   0.473 (0.472)   14.9
+    hard  HS      200   7.002 (6.997) 150   49.8   0.649  |   6.868 (6.862)   44.7
+    hard  HS      400  14.257 (14.25) 152   91.8   1.256  |  17.886 (33.76)  115.6
+    hard  HS     1000  19.558 (19.55)  99  190.1  14.105  |  25.095 (44.09)  244.1
+    hard  trap   1000   8.541 (8.539)  80  101.6   1.479  |
+
+Per IPOPT iteration the solve now grows about linearly: paper HS 11.0 -> 134 ms from
+N = 100 to 1000 (12x for 10x the points; 2.5x from 200 to 400), hard HS 49.8 -> 190 ms
+from 200 to 1000 (3.8x for 5x). The totals are not linear because the iteration count
+is not constant (hard 26 at N = 100, 150 at 200: other local optima, J 0.0346 / 0.0749).
+Two copies side by side (2-core load 2, paper HS N = 1000): 153-155 ms/it with
+OpenBLAS's default, 136-140 with one thread. Table I hard HS N = 100 against the issue's
+targets here: cold 0.497 s (median of 3), warm +1 mm 0.090 s.
 
 Before (derivatives='casadi', expanded SX): table1 paper HS N = 100 build 3.6 s, solve
 0.55-0.6 s, same 20 iterations and J, same load. Per iteration, IPOPT's own work (MUMPS,

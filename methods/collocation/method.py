@@ -34,6 +34,7 @@ from gaitbench.problems.problem import Problem
 from gaitbench.problems.result import Costate, Solution, SolveResult
 
 from .biped import algebraic_guess, contact_relaxed_ub, point_model, structure_key
+from .blas import set_blas_threads
 from .interpolant import SchemeInterpolant
 from .options import CollocationOptions
 from .schemes import scheme_table
@@ -117,6 +118,8 @@ def run(problem: Problem, options: CollocationOptions, guess: SolveResult | None
         The ``SolveResult``; success=False with IPOPT's status when IPOPT fails.
     """
     t_start = time.perf_counter()
+    if options.blas_threads is not None:
+        set_blas_threads(options.blas_threads)
     if not options.warm_start:
         guess = None
     if options.formulation == "paper" or options.start == "direct":

@@ -74,6 +74,13 @@ class CollocationOptions:
     loads in 6 s (vs a 30 s build, loaded machine)."""
     ipopt: dict[str, Any] = field(default_factory=dict)
     """Raw IPOPT options, passed through last (they override the fields above)."""
+    blas_threads: int | None = 1
+    """Threads of the BLAS under MUMPS (casadi's bundled OpenBLAS, ``blas.py``), set for
+    the whole process before each solve; None leaves OpenBLAS's own choice (one per
+    core). Table I HS, idle 2-core machine, ``bench.py``: the same iterations, but the
+    second thread, used from N = 400 on, costs wall time and doubles cpu time: hard
+    N = 400 / 1000 cold 14.3 / 19.6 s wall with 1 thread against 17.9 / 25.1 s wall
+    (33.8 / 44.1 s cpu) with 2; paper N = 1000 7.7 s against 8.0 s (14.8 s cpu)."""
 
     def __post_init__(self):
         if self.formulation not in get_args(Formulation):
@@ -104,6 +111,13 @@ class CollocationOptions:
         if any(v <= 0 for v in hs) or any(a <= b for a, b in pairwise(hs)):
             raise CollocationOptionsError(
                 f"CollocationOptions.homotopy_s = {self.homotopy_s!r}; need decreasing values > 0"
+            )
+        if self.blas_threads is not None and (
+            not isinstance(self.blas_threads, int) or self.blas_threads < 1
+        ):
+            raise CollocationOptionsError(
+                f"CollocationOptions.blas_threads = {self.blas_threads!r}; need None or an "
+                "int >= 1"
             )
         if self.tol <= 0 or self.max_iter < 0:
             raise CollocationOptionsError("CollocationOptions.tol must be > 0, max_iter >= 0")
