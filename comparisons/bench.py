@@ -2,7 +2,11 @@
 
 Cold runs start from the problem's neutral guess; warm runs from the solution of the same
 scheme on the next coarser mesh. The fitted exponent is the slope of log(solve_s) against
-log(N) over the successful runs of each (scheme, start).
+log(N) over the successful runs of each (scheme, start); ``exponent_per_iteration`` is the
+same slope of the solve time per IPOPT iteration. The two differ because the iteration
+count changes with N (other local optima, other paths: table1 hard HS takes 26 iterations
+at N = 100 and 150 at N = 200), so the per-iteration slope is the one that measures how
+the cost of the linear algebra grows.
 """
 
 from __future__ import annotations
@@ -39,10 +43,16 @@ def fitted_exponent(N, seconds) -> float:
     return float(np.polyfit(np.log(N[keep]), np.log(s[keep]), 1)[0])
 
 
+def _per_iteration_ms(stats: dict) -> float:
+    """Solve time per iteration in ms (NaN without a positive iteration count)."""
+    it, solve_s = stats.get("iterations"), stats.get("solve_s", math.nan)
+    return 1e3 * solve_s / it if isinstance(it, int) and it > 0 else math.nan
+
+
 def run_bench(problem, sizes: list[int], schemes: list[str], formulation: str,
               stream: TextIO) -> pd.DataFrame:
     """One row per (scheme, N, start) with status, success, solve_s, total_s, iterations,
-    energy_J."""
+    ms_per_iteration, energy_J."""
     from gaitbench.methods import solve
 
     rows = []
@@ -61,6 +71,7 @@ def run_bench(problem, sizes: list[int], schemes: list[str], formulation: str,
                            status=res.status, solve_s=res.stats.get("solve_s", math.nan),
                            total_s=res.stats.get("total_s", math.nan),
                            iterations=res.stats.get("iterations"),
+                           ms_per_iteration=_per_iteration_ms(res.stats),
                            energy_J=ev.energy_J if ev else math.nan)
                 rows.append(row)
                 print(f"{scheme:<16} N={N:<5} {start:<4} {'ok' if res.success else 'FAIL':<4} "
@@ -113,9 +124,10 @@ def bench_command(args, stream: TextIO) -> int:
     df.to_csv(out / "bench.csv", index=False)
     ok = df[df["success"]]
     fits = pd.DataFrame(
-        [{"scheme": s, "start": st, "exponent": fitted_exponent(g["N"], g["solve_s"])}
+        [{"scheme": s, "start": st, "exponent": fitted_exponent(g["N"], g["solve_s"]),
+          "exponent_per_iteration": fitted_exponent(g["N"], g["ms_per_iteration"])}
          for (s, st), g in ok.groupby(["scheme", "start"])],
-        columns=["scheme", "start", "exponent"],
+        columns=["scheme", "start", "exponent", "exponent_per_iteration"],
     )
     fits.to_csv(out / "bench_fit.csv", index=False)
     save(bench_figure(ok, sizes, schemes, f"{problem.name}, {args.formulation}"),

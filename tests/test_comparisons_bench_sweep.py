@@ -27,7 +27,7 @@ class StandInOptions:
     scheme: str = "trapezoidal"
     """Unused."""
     N: int = 10
-    """Mesh size: sets the reported solve time 1e-3 N^1.5 s."""
+    """Mesh size: sets the reported solve time 1e-3 N^1.5 s in N / 10 iterations."""
 
 
 def _run(problem, options, guess):
@@ -37,7 +37,7 @@ def _run(problem, options, guess):
     sol = Solution(t, x, Q, lambda s: np.array([np.interp(s, t, q) for q in Q.T]))
     return SolveResult(problem.name, "collocation", True, "converged", solution=sol,
                        stats={"solve_s": 1e-3 * options.N**1.5, "total_s": 0.0,
-                              "iterations": 1})
+                              "iterations": options.N // 10})
 
 
 @pytest.fixture
@@ -64,6 +64,9 @@ def test_bench_table_and_exponent(stand_in, tmp_path, capsys):
     assert GUESSES == [None, None, "table1", None, "table1"]  # warm: from the coarser mesh
     fits = pd.read_csv(out / "bench_fit.csv").set_index("start")
     assert fits.loc["cold", "exponent"] == pytest.approx(1.5)
+    # 1e-3 N^1.5 s over N / 10 iterations: 10 N^0.5 ms per iteration
+    assert fits.loc["cold", "exponent_per_iteration"] == pytest.approx(0.5)
+    assert df["ms_per_iteration"].iloc[0] == pytest.approx(10 * 10**0.5)  # N = 10
     assert (out / "bench.png").exists() and (out / "bench.pdf").exists()
 
 
