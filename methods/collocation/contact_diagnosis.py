@@ -1,0 +1,281 @@
+"""Why collocation 'hard' finds no contact-feasible motion on Tables III and IV: which of our
+boundary-data choices makes them infeasible (a diagnosis for the notes, not a scenario change).
+
+    python -m gaitbench.methods.collocation.contact_diagnosis
+        [--groups base q1 q2 q3 q4 fine warm] [--only LABEL-SUBSTRING ...]
+
+Every line is one hard Hermite-Simpson N = 100 solve (torque box |Q_i| <= 150 N m, N_A >= 0,
+N_B >= 0 as hard path constraints, the default homotopy start) of a variant of a paper
+scenario built with ``dataclasses.replace``; the scenario files are not changed. Columns:
+q1 ends (deg) and the hip travel (m) the variant gets, the swing leg's reach margins at
+toe-off / heel-touch (mm; negative: no end posture, no solve), IPOPT's status (and the
+smallest contact relaxation s the homotopy solved), iterations, wall time, and for a
+success the common evaluator's energy E, largest violation and smallest normal forces.
+
+Variants (groups):
+
+- base: the scenarios as they are.
+- q1: Table IV with the swing ankle locked (active joints 1, 3, 4, 5; q6 = beta = 0; the
+  end states are those of Table IV, whose q6 ends are 0 with zero rates), as is and with
+  q1 shifted by -1 deg.
+- q2: Table III with the heel-down toe-off knee (knee = counter, flexed), with its own
+  q5 <= 0 bound (the heel-down toe-off posture has q5 = -3.4 deg, inside it) and with the
+  other scenarios' [-120, 20] deg.
+- q3: Tables III and IV with both q1 ends shifted by the same delta (deg; the q1 travel is
+  kept, the hip travel changes by < 3 mm), and with the hip travel v-bar T scaled by 0.9
+  and 1.1 (the hip-travel rule of problems/problem.py::stance_angles places it).
+- q4: Tables I and V under shifts, for contrast.
+- fine: Table IV at -0.75 / -0.25 deg, Table I at -0.25 / +0.25 deg.
+- warm: a failed case re-solved from the solution of a neighbouring variant that solved
+  (the default 'auto' start: warm direct solve on the same NLP, else the homotopy from it;
+  the iterations leave out a failed warm direct attempt before the homotopy, the wall time
+  of the second solve includes it).
+
+The shifts asked for (+-2, +-4 deg) mostly have no end posture: the hip-travel rule leaves
+the nearly straight swing leg 4-13 mm of reach at both ends, so q1 can move only by
+[-0.5, +0.75] deg (Table I), [-0.5, +1.25] (III, and +1.0 already puts the heel-touch knee
+at q5 = +2.1 deg, outside III's q5 <= 0), [-1.5, +2.5] (IV), [-1.25, +2.0] (V) (0.25 deg
+scan); the in-window shifts +-0.25 .. +-1 were added.
+
+Measured 2026-12-15, commits 97c93ac / eff0dc9 (the lead's commits in between touch no
+solver code), the shared 2-core machine at load average 0.0-2.0 over the runs (the lead's
+jobs running at times: wall times are from a loaded machine). viol: the evaluator's
+largest violation on its fine grid (N for contact) and its family; at the method's nodes
+every success is <= 1e-6. "fail" statuses are IPOPT's local verdicts after the homotopy
+(s: the smallest contact relaxation solved, inf: none), not proofs of infeasibility (see
+'warm').
+
+    variant                 q1 ends deg   reach mm   status (s)           it  wall s      E J  viol
+    table1 as is            106.17 79.37   4.2  4.2  ok                    26    0.8    50.4  3e-12
+    table3 as is            102.28 82.79   4.5  4.5  Infeasible (0.093)  3248   97.4
+    table4 as is            106.91 77.91  13.1 13.1  Infeasible (0.075)  4079  209.2
+    table5 as is            101.10 78.08   9.8  9.8  ok                   115    4.2    99.8  1.6 B
+    q1 table4 ankle locked  106.91 77.91  13.1 13.1  Infeasible (0.316)  2007   48.8
+    q1 t4 locked -1.0       105.91 76.91   5.2 18.0  Infeasible (0.032)  2718   96.3
+    q2 t3 heel-down q5<=0   102.28 82.79   4.5  4.5  Infeasible (inf)    1369   28.6
+    q2 t3 heel-down q5<=20  102.28 82.79   4.5  4.5  ok                    63    2.4   134.3  2.7 B
+    q3 table3 -4, -2, -1    toe-off out of reach (margins -21.0, -8.3, -1.9 mm)
+    q3 table3 -0.5          101.78 82.29   1.3  6.2  Infeasible (0.56)   3640   84.4
+    q3 table3 +0.5          102.78 83.29   7.8  2.8  Infeasible (0.056)  3712   80.3
+    q3 table3 +1            heel-touch q5 = +2.09 deg, outside q5 <= 0
+    q3 table3 +2, +4        heel-touch out of reach (-2.3, -8.9 mm)
+    q3 table3 travel x0.9   heel-touch q5 = +5.70 deg, outside q5 <= 0 (reach 0.1 mm)
+    q3 table3 travel x1.1   102.96 81.51   9.0  9.0  Infeasible (0.56)   2112   42.8
+    q3 table4 -4, -2        toe-off out of reach (-17.9, -2.5 mm)
+    q3 table4 -1.0          105.91 76.91   5.2 18.0  ok                   338    6.5   143.9  1.0 A
+    fine table4 -0.75       106.16 77.16   7.2 16.8  ok                   682   13.2   270.3  6.5 A
+    q3 table4 -0.5          106.41 77.41   9.1 15.5  ok                   589   11.7   638.1   28 A
+    fine table4 -0.25       106.66 77.66  11.1 14.3  Infeasible (0.056)  2848  128.1
+    q3 table4 +0.5          107.41 78.41  17.0 10.6  MaxIter (0.316)     3184  182.0
+    q3 table4 +1.0          107.91 78.91  20.9  8.2  MaxIter (0.316)     3794  179.7
+    q3 table4 +2.0          108.91 79.91  28.9  3.3  MaxIter (0.316)     3945  145.9
+    q3 table4 +4            heel-touch out of reach (-6.4 mm)
+    q3 table4 travel x0.9   105.77 79.73   4.2  4.2  ok                    75    1.4   477.5  2.2 B
+    q3 table4 travel x1.1   108.05 76.09  22.1 22.1  MaxIter (inf)       3000   93.1
+    q4 table1 -2, +2        out of reach (toe-off -11.5, heel-touch -5.7 mm)
+    q4 table1 -0.5          105.67 78.87   0.3  6.7  Infeasible (inf)     980   18.0
+    fine table1 -0.25       105.92 79.12   2.2  5.5  ok                    75    1.1   103.0  3.0 A
+    fine table1 +0.25       106.42 79.62   6.2  3.0  ok                    66    1.1    52.3 7e-3 B
+    q4 table1 +0.5          106.67 79.87   8.2  1.7  Infeasible (0.056)  2737   71.3
+    q4 table5 -2            toe-off out of reach (-5.7 mm)
+    q4 table5 -0.5          100.60 77.58   5.9 12.2  ok                   115    3.0    83.5  0.3 B
+    q4 table5 +0.5          101.60 78.58  13.7  7.3  Infeasible (0.0075) 3729  348.0
+    q4 table5 +2.0          103.10 80.08  25.5  0.1  Infeasible (inf)    1980   61.5
+    warm t4 as is <- -1.0                            MaxIter (0.075)     4723  271.1
+    warm t4 as is <- -0.5                            MaxIter (0.075)     4680  293.0
+    warm t4 -0.5 <- -1.0                             ok                   165    6.2   638.1   28 A
+    warm t1 -0.5 <- as is                            Infeasible (inf)    1978  108.2
+    warm t1 +0.5 <- as is                            ok                   217    8.3   243.4  0.1 B
+    warm t3 as is <- heel-down q5<=20                MaxIter (inf)       2000   48.6
+
+viol: N, contact_A (A) or contact_B (B), on the evaluator's fine grid. Peak |Q| (N m) per
+active joint of the successes: table1 32 26 17 30; table5 92 63 90 79 107; t3 heel-down
+65 124 84 98; t4 -1.0 88 107 118 68 9; -0.75 97 150 151 108 11; -0.5 145 151 152 139 90;
+travel x0.9 114 122 151 151 77; t1 -0.25 37 99 151 22; +0.25 52 40 49 51; warm t1 +0.5
+70 150 150 150; t5 -0.5 97 50 92 56 62. warm t3 <- heel-down: a different NLP (q5 bound),
+so the homotopy from the re-sampled heel-down motion; it solved no s (inf).
+
+The heel-down Table III motion (q5 <= 20) uses the knee bound: q5 reaches +20.0 deg at
+t = 0.08 s (a counter-flexion), which q5 <= 0 forbids. End rates of the swing hip and knee
+follow from dq1 through the swing leg's 2x2 velocity Jacobian, near-singular with the leg
+nearly straight: Table I dq4, dq5 at toe-off 7.6, -15.6 rad/s as is, 33.9, -62.7 at -0.5 deg
+(0.3 mm of reach); Table IV 4.0, -9.2 as is, 6.9, -14.5 at -1 deg; Table V at heel-touch
+2.4, -6.8 as is, 49.5, -92.3 at +2 deg (0.1 mm).
+
+Conclusion. Table III: the heel-up toe-off knee (the paper's own datum) with the q5 <= 0
+bound is what fails: the same data with the heel-down knee solves at 150 N m (E = 134 J)
+once the knee may counter-flex to 20 deg (it fails with q5 <= 0), and no q1 placement
+that has end postures (-0.5, +0.5 deg, travel x1.1) solves with the heel up. Table IV:
+not the extra dof (the locked ankle fails too, as is and at -1 deg); it is our q1
+placement: the equal-reach rule puts q1 just outside a narrow window that solves. Both
+ends shifted by -1.0 / -0.75 / -0.5 deg give E = 144 / 270 / 638 J, -0.25 and 0 (and
++0.5 .. +2) fail, travel x0.9 solves at 478 J; the as-is data also fail when started from
+either solved neighbour (warm). Tables I and V are as sensitive: Table I solves at -0.25 /
+0 / +0.25 deg (E = 103 / 50 / 52 J) and fails cold at -0.5 and +0.5 (+0.5 solves from the
+as-is motion, E = 243 J); Table V solves at -0.5 / 0 and fails at +0.5, +2. So with hard
+contact constraints, feasibility and E hinge on sub-degree q1 placement in every case:
+the hip-travel rule leaves the swing leg 4-13 mm from straight at both ends, where the
+swing hip and knee end rates that eq. (16)-(17) derive from dq1 change steeply with q1.
+The torque box alone is not the explanation; the cold failures are IPOPT's local
+verdicts, not proofs (one, Table I +0.5, solves from a neighbour).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import subprocess
+import sys
+import time
+from dataclasses import replace
+
+from gaitbench.problems import Problem, paper_problem
+from gaitbench.problems.boundary import reach_margin
+from gaitbench.problems.errors import BoundaryError, ScenarioError
+from gaitbench.problems.model import full_model
+from gaitbench.problems.problem import end_data, hip_x, stance_angles
+
+from .method import run
+from .options import CollocationOptions
+
+SHIFTS_III_IV = (-4.0, -2.0, -1.0, -0.5, 0.5, 1.0, 2.0, 4.0)
+"""q1 shifts (deg) of group q3."""
+SHIFTS_I_V = (-2.0, -0.5, 0.5, 2.0)
+"""q1 shifts (deg) of group q4."""
+TRAVEL_SCALES = (0.9, 1.1)
+"""Hip-travel factors of group q3."""
+
+
+def shifted(sc, delta_deg: float):
+    """The scenario with both q1 ends (from its own rule) moved by ``delta_deg``."""
+    q = stance_angles(sc)
+    d = math.radians(delta_deg)
+    return replace(sc, q1=(q[0] + d, q[1] + d))
+
+
+def variants(groups):
+    """(label, scenario or exception) for the requested groups, in order."""
+    out = []
+    base = {n: paper_problem(n).scenario for n in
+            ("table1", "table3_heel_up", "table4_swing_ankle", "table5_flexed_knee")}
+    t3, t4 = base["table3_heel_up"], base["table4_swing_ankle"]
+    if "base" in groups:
+        out += [(f"{n} as is", sc) for n, sc in base.items()]
+    if "q1" in groups:
+        locked = replace(t4, active=(0, 2, 3, 4), q6=(0.0, 0.0), dq6=(0.0, 0.0))
+        out.append(("table4 ankle locked", locked))
+        out.append(("table4 locked q1 -1.0 deg", shifted(locked, -1.0)))
+    if "q2" in groups:
+        out.append(("table3 heel-down knee", replace(t3, knee=("counter", "flexed"))))
+        b = dict(t3.bounds)
+        b[4] = (math.radians(-120.0), math.radians(20.0))
+        out.append(("table3 heel-down q5<=20", replace(t3, knee=("counter", "flexed"), bounds=b)))
+    if "q3" in groups:
+        for name, sc in (("table3", t3), ("table4", t4)):
+            out += [(f"{name} q1 {d:+.1f} deg", shifted(sc, d)) for d in SHIFTS_III_IV]
+            for k in TRAVEL_SCALES:
+                out.append((f"{name} travel x{k}", replace(sc, hip_speed=sc.hip_speed * k)))
+    if "q4" in groups:
+        for name, sc in (("table1", base["table1"]), ("table5", base["table5_flexed_knee"])):
+            out += [(f"{name} q1 {d:+.1f} deg", shifted(sc, d)) for d in SHIFTS_I_V]
+    if "fine" in groups:
+        out += [(f"table4 q1 {d:+.2f} deg", shifted(t4, d)) for d in (-0.75, -0.25)]
+        out += [(f"table1 q1 {d:+.2f} deg", shifted(base["table1"], d)) for d in (-0.25, 0.25)]
+    return out
+
+
+def ends_text(sc) -> str:
+    """q1 ends (deg), hip travel (m) and reach margins (mm) of a scenario variant."""
+    try:
+        q = stance_angles(sc)
+    except BoundaryError as exc:
+        return f"no q1 ({exc})"
+    s, e = end_data(sc, q)
+    f = full_model()
+    travel = hip_x(q[1], sc.q2[1]) - hip_x(q[0], sc.q2[0])
+    return (f"q1 {math.degrees(q[0]):7.2f} {math.degrees(q[1]):6.2f} travel {travel:.4f} "
+            f"reach {1e3 * reach_margin(f, s):6.1f} {1e3 * reach_margin(f, e):6.1f} mm")
+
+
+def line(label: str, sc, guess=None) -> str:
+    """One solve of a variant (see the module docstring for the columns)."""
+    head = f"{label:26s} {ends_text(sc):52s}"
+    try:
+        p = Problem(sc)
+    except (BoundaryError, ScenarioError) as exc:
+        return f"{head} | no end posture: {str(exc).split(': ', 1)[-1][:90]}"
+    t0 = time.perf_counter()
+    res = run(p, CollocationOptions(formulation="hard", scheme="hermite-simpson", N=100), guess)
+    wall = time.perf_counter() - t0
+    s_reached = res.stats.get("homotopy_s_reached", float("nan"))
+    text = (f"{head} | {'ok' if res.success else res.status:28s} s {s_reached:<7.3g} "
+            f"it {res.stats['iterations']:5d} {wall:6.1f} s")
+    if res.success:
+        from gaitbench.problems.evaluator import evaluate
+
+        ev = evaluate(p, res.solution)
+        peak = " ".join(f"{v:4.0f}" for v in ev.peak_torque)
+        worst = max(ev.violations, key=ev.violations.get)
+        text += (f" | E {ev.energy_J:7.1f} J viol {ev.max_violation:.1e} ({worst}, mesh "
+                 f"{ev.max_violation_mesh:.0e}) "
+                 f"minN {ev.min_N_A:6.1f} {ev.min_N_B:6.1f} | peak |Q| {peak}")
+    return text
+
+
+def warm_pairs():
+    """(label, from-scenario, to-scenario) of group 'warm': a failed case re-solved from the
+    solution of a neighbouring variant that solved (continuation in the boundary data)."""
+    t1 = paper_problem("table1").scenario
+    t3 = paper_problem("table3_heel_up").scenario
+    t4 = paper_problem("table4_swing_ankle").scenario
+    b = dict(t3.bounds)
+    b[4] = (math.radians(-120.0), math.radians(20.0))
+    heel_down = replace(t3, knee=("counter", "flexed"), bounds=b)
+    return [
+        ("table4 as is <- q1 -1.0", shifted(t4, -1.0), t4),
+        ("table4 q1 -0.5 <- q1 -1.0", shifted(t4, -1.0), shifted(t4, -0.5)),
+        ("table4 as is <- q1 -0.5", shifted(t4, -0.5), t4),
+        ("table1 q1 -0.5 <- as is", t1, shifted(t1, -0.5)),
+        ("table1 q1 +0.5 <- as is", t1, shifted(t1, 0.5)),
+        ("table3 as is <- heel-down", heel_down, t3),
+    ]
+
+
+def warm_line(label: str, src, dst) -> str:
+    """Solve ``src``, then ``dst`` from its solution (the default 'auto' start: a warm
+    direct solve on the same NLP, else the homotopy from it); the line is the second solve."""
+    opts = CollocationOptions(formulation="hard", scheme="hermite-simpson", N=100)
+    first = run(Problem(src), opts)
+    if not first.success:
+        return f"{label:26s} | the start variant failed: {first.status}"
+    return line(label, dst, guess=first)
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--groups", nargs="+", default=["base", "q1", "q2", "q3", "q4", "fine", "warm"],
+                    choices=["base", "q1", "q2", "q3", "q4", "fine", "warm"])
+    ap.add_argument("--only", nargs="+", default=None,
+                    help="solve only the variants whose label contains one of these strings")
+    args = ap.parse_args(argv)
+    try:
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+                                text=True, cwd=os.path.dirname(__file__)).stdout.strip()
+    except OSError:
+        commit = "?"
+    print(f"# {time.strftime('%Y-%m-%d %H:%M')} commit {commit} load average "
+          + " ".join(f"{x:.2f}" for x in os.getloadavg()), flush=True)
+    for label, sc in variants(args.groups):
+        if args.only and not any(k in label for k in args.only):
+            continue
+        print(line(label, sc), flush=True)
+    if "warm" in args.groups:
+        for label, src, dst in warm_pairs():
+            if not args.only or any(k in label for k in args.only):
+                print(warm_line(label, src, dst), flush=True)
+    print("# load average " + " ".join(f"{x:.2f}" for x in os.getloadavg()), flush=True)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
