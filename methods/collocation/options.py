@@ -76,11 +76,12 @@ class CollocationOptions:
     """Raw IPOPT options, passed through last (they override the fields above)."""
     blas_threads: int | None = 1
     """Threads of the BLAS under MUMPS (casadi's bundled OpenBLAS, ``blas.py``), set for
-    the whole process before each solve; None leaves OpenBLAS's own choice (one per
-    core). Table I HS, idle 2-core machine, ``bench.py``: the same iterations, but the
-    second thread, used from N = 400 on, costs wall time and doubles cpu time: hard
-    N = 400 / 1000 cold 14.3 / 19.6 s wall with 1 thread against 17.9 / 25.1 s wall
-    (33.8 / 44.1 s cpu) with 2; paper N = 1000 7.7 s against 8.0 s (14.8 s cpu)."""
+    the whole process before each solve; None does not touch it (OpenBLAS's default is
+    one per core; a count set by an earlier solve in the process stays). Table I HS, idle
+    2-core machine, ``bench.py``: the same iterations, but the second thread, used from
+    N = 400 on, costs wall time and doubles cpu time: hard N = 400 / 1000 cold 14.3 /
+    19.6 s wall with 1 thread against 17.9 / 25.1 s wall (33.8 / 44.1 s cpu) with 2;
+    paper N = 1000 7.7 s against 8.0 s (14.8 s cpu)."""
 
     def __post_init__(self):
         if self.formulation not in get_args(Formulation):
