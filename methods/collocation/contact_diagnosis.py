@@ -154,6 +154,14 @@ def shifted(sc, delta_deg: float):
     return replace(sc, q1=(q[0] + d, q[1] + d))
 
 
+def heel_down(t3, knee_max_deg: float = 20.0):
+    """Table III with the heel-down toe-off knee and the swing-knee bound
+    [-120, knee_max_deg] deg (20: the other scenarios' bound)."""
+    b = dict(t3.bounds)
+    b[4] = (math.radians(-120.0), math.radians(knee_max_deg))
+    return replace(t3, knee=("counter", "flexed"), bounds=b)
+
+
 def variants(groups):
     """(label, scenario or exception) for the requested groups, in order."""
     out = []
@@ -168,9 +176,7 @@ def variants(groups):
         out.append(("table4 locked q1 -1.0 deg", shifted(locked, -1.0)))
     if "q2" in groups:
         out.append(("table3 heel-down knee", replace(t3, knee=("counter", "flexed"))))
-        b = dict(t3.bounds)
-        b[4] = (math.radians(-120.0), math.radians(20.0))
-        out.append(("table3 heel-down q5<=20", replace(t3, knee=("counter", "flexed"), bounds=b)))
+        out.append(("table3 heel-down q5<=20", heel_down(t3)))
     if "q3" in groups:
         for name, sc in (("table3", t3), ("table4", t4)):
             out += [(f"{name} q1 {d:+.1f} deg", shifted(sc, d)) for d in SHIFTS_III_IV]
@@ -229,16 +235,13 @@ def warm_pairs():
     t1 = paper_problem("table1").scenario
     t3 = paper_problem("table3_heel_up").scenario
     t4 = paper_problem("table4_swing_ankle").scenario
-    b = dict(t3.bounds)
-    b[4] = (math.radians(-120.0), math.radians(20.0))
-    heel_down = replace(t3, knee=("counter", "flexed"), bounds=b)
     return [
         ("table4 as is <- q1 -1.0", shifted(t4, -1.0), t4),
         ("table4 q1 -0.5 <- q1 -1.0", shifted(t4, -1.0), shifted(t4, -0.5)),
         ("table4 as is <- q1 -0.5", shifted(t4, -0.5), t4),
         ("table1 q1 -0.5 <- as is", t1, shifted(t1, -0.5)),
         ("table1 q1 +0.5 <- as is", t1, shifted(t1, 0.5)),
-        ("table3 as is <- heel-down", heel_down, t3),
+        ("table3 as is <- heel-down", heel_down(t3), t3),
     ]
 
 
