@@ -42,6 +42,14 @@ table4_swing_ankle at max_iter (1000 it, 21 s); OSQP (max_iter 500): table3
 'infeasible' (342 it, max violation 0.011 at lambda 1e4, 100 s), table4 max_iter (500,
 36 s), table5 converges after 499 it and 568 s to 0.28334 with lambda 1e4 (+3 % above
 IPOPT).
+Table V at N=50 (Clarabel, defaults, 2026-12-15, load ~1, ``--scenarios table5_flexed_knee
+--N 50``): SCP converges in 803 iterations (16,541 QP iterations, 69.0 s of which QP
+55.8 s) to 0.272633, 1.3 % below IPOPT from the same guess (84 it, 0.276156) and within
+2.2e-5 of collocation ``hard`` trapezoidal N=50 from its own start (52 it, 0.272627);
+IPOPT from SCP's answer stops after 12 iterations, -2.3e-5, so it is a KKT point. SCP
+from IPOPT's answer runs to max_iter (-1.1 %, IPOPT's largest multiplier 97 is above
+lambda = 10; at lambda = 1000 it stays, 2 iterations), and from collocation's own start
+to max_iter as well, at 1.1e-4 above collocation's optimum.
 
 Is each answer a local optimum of the other's problem? Clarabel, defaults, 2026-12-14 on
 the loaded 2-core machine (load average ~3; the SCP and IPOPT runs from the neutral guess
