@@ -48,8 +48,9 @@ Table V at N=50 (Clarabel, defaults, 2026-12-15, load ~1, ``--scenarios table5_f
 2.2e-5 of collocation ``hard`` trapezoidal N=50 from its own start (52 it, 0.272627);
 IPOPT from SCP's answer stops after 12 iterations, -2.3e-5, so it is a KKT point. SCP
 from IPOPT's answer runs to max_iter (-1.1 %, IPOPT's largest multiplier 97 is above
-lambda = 10; at lambda = 1000 it stays, 2 iterations), and from collocation's own start
-to max_iter as well, at 1.1e-4 above collocation's optimum.
+lambda = 10; at lambda = 1000 it stays, 2 iterations); from collocation's answer it
+runs to max_iter too, ending 0.49 % above it, and from collocation's own start (the
+paper formulation's solution) to max_iter at 1.1e-4 above collocation's optimum.
 
 Is each answer a local optimum of the other's problem? Clarabel, defaults, 2026-12-14 on
 the loaded 2-core machine (load average ~3; the SCP and IPOPT runs from the neutral guess
