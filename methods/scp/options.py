@@ -82,7 +82,13 @@ class SCPOptions:
     decrease_tol: float = 1e-6
     """... or when the predicted decrease is below decrease_tol (1 + |J|) at a feasible point.
     1e-7 costs a first-order tail of 40+ iterations with eta ~ 1e-4 for a cost change of
-    2e-4 relative (table1 N=20; obstacle N=50 then needs more than 400 iterations)."""
+    2e-4 relative (table1 N=20; obstacle N=50 then needs more than 400 iterations).
+    Tried 2026-12-15 and not adopted: counting the test only with the step inside half the
+    trust radius (a binding region makes any predicted decrease small). Table V N=50, which
+    stops with the region binding (step 0.000976, eta 0.000977; 803 iterations,
+    0.2726339), then stops at 0.2726272 (824 iterations; collocation hard N=50:
+    0.272627); table1, table2, obstacle N=50 stop where they do now. But OSQP on table1
+    N=20 then goes on from IPOPT's optimum 0.081966 to another local optimum, 0.072669."""
     solver: QPSolver = "CLARABEL"
     """The QP solver behind cvxpy, 'CLARABEL' (interior point, default) or 'OSQP' (ADMM,
     warm-started, polished, eps from ``osqp_eps_*``). Hard scenarios, N=20, from
