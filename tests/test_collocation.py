@@ -66,10 +66,12 @@ _HARD_FAILS = {
     "table3_heel_up": "measured: with Q_max = 150 N m the contact homotopy N >= -s W stops "
     "at s = 0.09 (IPOPT Infeasible_Problem_Detected below), the stance hip at 150 N m over "
     "94 % of the swing; with every Q_max = 400 N m it solves (hips and swing knee at 400 N m, "
-    "E = 1513 J), at 300 N m it stops at s = 0.006 (bench.py --torque-limits)",
+    "E = 1513 J), at 300 N m it stops at s = 0.006 (bench.py --torque-limits); the heel-up "
+    "knee under q5 <= 0 is what fails (contact_diagnosis.py)",
     "table4_swing_ankle": "measured: with Q_max = 150 N m the homotopy stops at s = 0.075; "
     "with every Q_max = 300 N m the problem solves (stance ankle and both hips at 300 N m, "
-    "E = 1031 J), at 250 N m it stops at s = 0.003 (bench.py --torque-limits)",
+    "E = 1031 J), at 250 N m it stops at s = 0.003 (bench.py --torque-limits); at 150 N m "
+    "it solves with both q1 ends 1 deg earlier (contact_diagnosis.py, test below)",
 }
 """Paper scenarios 'hard' does not solve yet (run=False: each failure costs minutes)."""
 
@@ -92,8 +94,8 @@ def test_hard_hermite_simpson_meets_every_constraint(name):
 
 def test_hard_table4_is_feasible_once_the_torque_box_is_wider():
     """The reason given for table4's xfail above: its end conditions admit a motion with
-    N_A, N_B >= 0 when every |Q_i| may reach 300 N m, so the failure at 150 N m is the
-    torque box's (our unstated choice), not the transcription's."""
+    N_A, N_B >= 0 when every |Q_i| may reach 300 N m, so the failure at 150 N m is not the
+    transcription's: a wider box, or other end data (the next test), admits one."""
     import dataclasses
 
     from gaitbench.methods import solve
@@ -106,3 +108,20 @@ def test_hard_table4_is_feasible_once_the_torque_box_is_wider():
     assert res.evaluation.max_violation_mesh <= 1e-6
     assert res.evaluation.dyn_consistency <= 1e-3
     assert np.abs(res.solution.Q).max() > 150.0  # the wider box is used, not idle
+
+
+def test_hard_table4_is_feasible_at_150_Nm_with_q1_one_degree_earlier():
+    """The other half of table4's xfail reason (contact_diagnosis.py): at our 150 N m the
+    hard problem fails with q1 at both ends placed by the equal-reach rule, but solves
+    with both q1 ends shifted by -1 deg (a diagnosis; the scenario is not changed). The
+    swing leg is 5 / 18 mm short of straight at the ends there, 13 / 13 mm under the rule."""
+    from gaitbench.methods import solve
+    from gaitbench.methods.collocation.contact_diagnosis import shifted
+    from gaitbench.problems import Problem
+
+    moved = Problem(shifted(paper_problem("table4_swing_ankle").scenario, -1.0))
+    res = solve(moved, "collocation", CollocationOptions(N=100))
+    assert res.success, res.message
+    assert res.evaluation.max_violation_mesh <= 1e-6
+    assert res.evaluation.dyn_consistency <= 1e-3
+    assert np.abs(res.solution.Q).max() <= 150.0 + 1e-6
