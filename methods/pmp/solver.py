@@ -381,7 +381,7 @@ def _natural_walk(problem, options, data, out, history, stats):
         try:
             sc, par = data(s_new)
             sp_new = shooting_problem(_problem_of(problem, sc), options, problem)
-            out_new, its = _stages(sp_new, y_pred, sc.penalty.r, options, history,
+            out_new, its = _stages(sp_new, y_pred, par[1], options, history,
                                    f"s={s_new:.4g}", [par[0]], par[2])
             stats["newton_iterations"] += its
         except GaitbenchError:
@@ -429,7 +429,7 @@ def _follow(problem, options, data, y0, history, label, max_steps):
         return r, np.hstack([J, dr[:, None]])
 
     return follow_path(H, np.concatenate([y0, [0.0]]), history, label,
-                       float(data(0.0)[1][0]), max_steps=max_steps), at
+                       float(at(0.0)[1][0]), max_steps=max_steps), at
 
 
 def _arclength_walk(problem, options, data, out, history, stats, label, tag):
@@ -451,8 +451,7 @@ def _arclength_walk(problem, options, data, out, history, stats, label, tag):
         reason = f"{what} stalled at s={path.v[N]:.4g}: arclength {path.reason}"
         return dataclasses.replace(out, y=path.v[:N], converged=False, reason=reason)
     sp, par = at(1.0)
-    res, its = _stages(sp, path.at_one(), data(1.0)[0].penalty.r, options, history, tag,
-                       [par[0]], par[2])
+    res, its = _stages(sp, path.at_one(), par[1], options, history, tag, [par[0]], par[2])
     stats["newton_iterations"] += its
     return res
 
