@@ -129,7 +129,24 @@ class SCPOptions:
     1e-6 with the re-solve (537,025 ADMM iterations on table1). ADMM converges slowly on
     these trajectory QPs even cold-started with no inequality active (21,000 iterations
     to eps 1e-6 for the third table1 QP), and polishing fails on 20-80 % of them, so
-    Clarabel stays the default."""
+    Clarabel stays the default. On an idle machine (2026-12-15) table2 N=50 with OSQP
+    takes the same 66 iterations and 1,193,950 ADMM iterations, 82.6 s (0.1212223).
+    Why ADMM is slow here, measured 2026-12-15 (cold OSQP at eps 1e-6 on the subproblems
+    of Clarabel's table1 N=20 run): they take 8,000-22,000 ADMM iterations; the same
+    subproblems with V = S = 0 (linearised defects and constraints hard) 775-3,000, and
+    with lambda = 1 975-2,875. The largest multiplier of those hard forms is 7-10, at
+    lambda = 10 itself on most iterations: the penalised subproblem is degenerate,
+    multipliers at the kink of the L1 penalty, and ADMM is slow (and polishing guesses the
+    active set wrong) there. Tried and dropped: solving the hard form when the reference
+    is within 1e-4 of feasible, falling back to the penalised one when the hard form is
+    infeasible. Taken whenever feasible it changes the path: table2 N=50 ends at another
+    local optimum, 0.124081, with either solver (penalised: 0.121223). Taken only when its
+    largest multiplier is at most lambda (then its answer is the penalised form's), the
+    path and the optima are unchanged (Clarabel, table1 N=20/50, table2 N=50, obstacle
+    N=20), but it seldom applies: OSQP table1 N=20 573,675 ADMM iterations (520,600
+    without), table2 N=50 1,186,025 (94 s). Raising lambda above the multipliers (20, 30)
+    lets the hard form apply but sends Clarabel to other optima (table2 N=50 0.12457) in
+    2-8x more SCP iterations, and 100 further (table2 N=50 0.15773)."""
     osqp: dict[str, Any] = field(default_factory=_default_osqp)
     """Settings passed to OSQP through cvxpy (max_iter, polishing, rho, scaling, ...);
     eps_abs and eps_rel are set per solve from ``osqp_eps_*``."""
