@@ -144,9 +144,9 @@ class SCPOptions:
     largest multiplier is at most lambda (then its answer is the penalised form's), the
     path and the optima are unchanged (Clarabel, table1 N=20/50, table2 N=50, obstacle
     N=20), but it seldom applies: OSQP table1 N=20 573,675 ADMM iterations (520,600
-    without), table2 N=50 1,186,025 (94 s). Raising lambda above the multipliers (20, 30)
-    lets the hard form apply but sends Clarabel to other optima (table2 N=50 0.12457) in
-    2-8x more SCP iterations, and 100 further (table2 N=50 0.15773)."""
+    without), table2 N=50 1,186,025 (94 s). Raising lambda above those multipliers (20,
+    30) sends Clarabel to other optima (table2 N=50 0.12457) in 1.5-6x more SCP
+    iterations, and 100 further (table2 N=50 0.15773, table1 N=50 0.11408)."""
     osqp: dict[str, Any] = field(default_factory=_default_osqp)
     """Settings passed to OSQP through cvxpy (max_iter, polishing, rho, scaling, ...);
     eps_abs and eps_rel are set per solve from ``osqp_eps_*``."""
