@@ -146,7 +146,18 @@ class SCPOptions:
     N=20), but it seldom applies: OSQP table1 N=20 573,675 ADMM iterations (520,600
     without), table2 N=50 1,186,025 (94 s). Raising lambda above those multipliers (20,
     30) sends Clarabel to other optima (table2 N=50 0.12457) in 1.5-6x more SCP
-    iterations, and 100 further (table2 N=50 0.15773, table1 N=50 0.11408)."""
+    iterations, and 100 further (table2 N=50 0.15773, table1 N=50 0.11408).
+    A smooth penalty suits ADMM: the same table1 subproblems with y'V + rho/2 |V|^2 in
+    place of the L1 terms (an augmented Lagrangian, y the hard form's multipliers) take
+    75-450 cold ADMM iterations at rho 10-100, and polishing succeeds. A prototype SCP on
+    that merit (y += rho d at each stationary point, rho x10 when the violation falls by
+    less than 4x; not SCvx's exact penalty, so not adopted) measured, Clarabel: table1
+    N=20 0.073780 (141 it), table1 N=50 0.072347, table2 N=50 0.120711, obstacle N=20
+    0.122248, table5 N=50 0.280972, obstacle N=50 no convergence in 1000 iterations; OSQP
+    on the same path: table1 N=20 98,125 ADMM iterations, 4.5 s, table2 N=50 242,850,
+    21 s (rho reaches 1e6-1e8, and ADMM slows again). Collocation ``hard`` trapezoidal
+    from its own start, for comparison: 0.074424, 0.075447, 0.122016, 0.122252,
+    0.272627, obstacle N=50 0.121114."""
     osqp: dict[str, Any] = field(default_factory=_default_osqp)
     """Settings passed to OSQP through cvxpy (max_iter, polishing, rho, scaling, ...);
     eps_abs and eps_rel are set per solve from ``osqp_eps_*``."""
