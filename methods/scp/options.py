@@ -129,35 +129,9 @@ class SCPOptions:
     1e-6 with the re-solve (537,025 ADMM iterations on table1). ADMM converges slowly on
     these trajectory QPs even cold-started with no inequality active (21,000 iterations
     to eps 1e-6 for the third table1 QP), and polishing fails on 20-80 % of them, so
-    Clarabel stays the default. On an idle machine (2026-12-15) table2 N=50 with OSQP
-    takes the same 66 iterations and 1,193,950 ADMM iterations, 82.6 s (0.1212223).
-    Why ADMM is slow here, measured 2026-12-15 (cold OSQP at eps 1e-6 on the subproblems
-    of Clarabel's table1 N=20 run): they take 8,000-22,000 ADMM iterations; the same
-    subproblems with V = S = 0 (linearised defects and constraints hard) 775-3,000, and
-    with lambda = 1 975-2,875. The largest multiplier of those hard forms is 7-10, at
-    lambda = 10 itself on most iterations: the penalised subproblem is degenerate,
-    multipliers at the kink of the L1 penalty, and ADMM is slow (and polishing guesses the
-    active set wrong) there. Tried and dropped: solving the hard form when the reference
-    is within 1e-4 of feasible, falling back to the penalised one when the hard form is
-    infeasible. Taken whenever feasible it changes the path: table2 N=50 ends at another
-    local optimum, 0.124081, with either solver (penalised: 0.121223). Taken only when its
-    largest multiplier is at most lambda (then its answer is the penalised form's), the
-    path and the optima are unchanged (Clarabel, table1 N=20/50, table2 N=50, obstacle
-    N=20), but it seldom applies: OSQP table1 N=20 573,675 ADMM iterations (520,600
-    without), table2 N=50 1,186,025 (94 s). Raising lambda above those multipliers (20,
-    30) sends Clarabel to other optima (table2 N=50 0.12457) in 1.5-6x more SCP
-    iterations, and 100 further (table2 N=50 0.15773, table1 N=50 0.11408).
-    A smooth penalty suits ADMM: the same table1 subproblems with y'V + rho/2 |V|^2 in
-    place of the L1 terms (an augmented Lagrangian, y the hard form's multipliers) take
-    75-450 cold ADMM iterations at rho 10-100, and polishing succeeds. A prototype SCP on
-    that merit (y += rho d at each stationary point, rho x10 when the violation falls by
-    less than 4x; not SCvx's exact penalty, so not adopted) measured, Clarabel: table1
-    N=20 0.073780 (141 it), table1 N=50 0.072347, table2 N=50 0.120711, obstacle N=20
-    0.122248, table5 N=50 0.280972, obstacle N=50 no convergence in 1000 iterations; OSQP
-    on the same path: table1 N=20 98,125 ADMM iterations, 4.5 s, table2 N=50 242,850,
-    21 s (rho reaches 1e6-1e8, and ADMM slows again). Collocation ``hard`` trapezoidal
-    from its own start, for comparison: 0.074424, 0.075447, 0.122016, 0.122252,
-    0.272627, obstacle N=50 0.121114."""
+    Clarabel stays the default. Why ADMM is slow here (the subproblems' multipliers sit at
+    the L1 penalty's weight, a degenerate kink) and the variants tried on 2026-12-15 (a
+    hard-form subproblem, larger lambda, an augmented-Lagrangian merit): docs/scp_osqp.md."""
     osqp: dict[str, Any] = field(default_factory=_default_osqp)
     """Settings passed to OSQP through cvxpy (max_iter, polishing, rho, scaling, ...);
     eps_abs and eps_rel are set per solve from ``osqp_eps_*``."""
