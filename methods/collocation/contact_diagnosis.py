@@ -133,6 +133,7 @@ from dataclasses import replace
 from gaitbench.problems import Problem, paper_problem
 from gaitbench.problems.boundary import reach_margin
 from gaitbench.problems.errors import BoundaryError, ScenarioError
+from gaitbench.problems.evaluator import evaluate
 from gaitbench.problems.model import full_model
 from gaitbench.problems.problem import end_data, hip_x, stance_angles
 
@@ -145,6 +146,8 @@ SHIFTS_I_V = (-2.0, -0.5, 0.5, 2.0)
 """q1 shifts (deg) of group q4."""
 TRAVEL_SCALES = (0.9, 1.1)
 """Hip-travel factors of group q3."""
+OPTIONS = CollocationOptions(formulation="hard", scheme="hermite-simpson", N=100)
+"""Every solve of the diagnosis: hard, Hermite-Simpson, N = 100."""
 
 
 def shifted(sc, delta_deg: float):
@@ -212,14 +215,12 @@ def line(label: str, sc, guess=None) -> str:
     except (BoundaryError, ScenarioError) as exc:
         return f"{head} | no end posture: {str(exc).split(': ', 1)[-1][:90]}"
     t0 = time.perf_counter()
-    res = run(p, CollocationOptions(formulation="hard", scheme="hermite-simpson", N=100), guess)
+    res = run(p, OPTIONS, guess)
     wall = time.perf_counter() - t0
     s_reached = res.stats.get("homotopy_s_reached", float("nan"))
     text = (f"{head} | {'ok' if res.success else res.status:28s} s {s_reached:<7.3g} "
             f"it {res.stats['iterations']:5d} {wall:6.1f} s")
     if res.success:
-        from gaitbench.problems.evaluator import evaluate
-
         ev = evaluate(p, res.solution)
         peak = " ".join(f"{v:4.0f}" for v in ev.peak_torque)
         worst = max(ev.violations, key=ev.violations.get)
@@ -248,8 +249,7 @@ def warm_pairs():
 def warm_line(label: str, src, dst) -> str:
     """Solve ``src``, then ``dst`` from its solution (the default 'auto' start: a warm
     direct solve on the same NLP, else the homotopy from it); the line is the second solve."""
-    opts = CollocationOptions(formulation="hard", scheme="hermite-simpson", N=100)
-    first = run(Problem(src), opts)
+    first = run(Problem(src), OPTIONS)
     if not first.success:
         return f"{label:26s} | the start variant failed: {first.status}"
     return line(label, dst, guess=first)
