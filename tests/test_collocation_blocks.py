@@ -58,11 +58,19 @@ def test_compiled_point_functions_equal_interpreted(tmp_path, monkeypatch):
     if not pf.compiled:
         pytest.skip(f"no compiled point functions here: {pf.note}")
     assert list(tmp_path.rglob("points_*.so"))
+    assert all(f.class_name() == "External" for f in (pf.fun, pf.grad, pf.jac, pf.hess))
     sym = pointfuns.point_functions(point_model(paper_problem("table1"), "hard").fun,
                                     compile=False)
     rng = np.random.default_rng(5)
     args = [rng.normal(size=sym.hess.size1_in(i)) for i in range(sym.hess.n_in())]
-    for f, g in ((pf.jac, sym.jac), (pf.hess, sym.hess), (pf.grad, sym.grad)):
+    adj_c, adj_s = pf.fun.reverse(1), sym.fun.reverse(1)
+    outs = [np.array(o) for o in sym.fun(*args[:3])]
+    seeds = [rng.normal(size=o.shape) for o in outs]
+    for x, y in zip(adj_c(*args[:3], *outs, *seeds), adj_s(*args[:3], *outs, *seeds),
+                    strict=True):
+        assert np.allclose(np.array(x), np.array(y), rtol=1e-12, atol=1e-12)
+    for f, g in ((pf.fun, sym.fun), (pf.jac, sym.jac), (pf.hess, sym.hess),
+                 (pf.grad, sym.grad)):
         for x, y in zip(f(*args[: f.n_in()]), g(*args[: g.n_in()]), strict=True) \
                 if f.n_out() > 1 else [(f(*args[: f.n_in()]), g(*args[: g.n_in()]))]:
             assert np.allclose(np.array(x), np.array(y), rtol=1e-12, atol=1e-12)

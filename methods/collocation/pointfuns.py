@@ -12,7 +12,9 @@ from small SX functions of one point v = (x, u, z) (nv variables):
 mapped over the points. The point Hessian is derived symbolically on one point only; the
 NLP Hessian is then block diagonal (one nv x nv block per point).
 
-With ``compile=True`` grad, jac and hess are written as C by CasADi's code generator,
+With ``compile=True`` fun, grad, jac and hess are written as C by CasADi's code generator
+(fun with its reverse derivative ``adj1_point_fun``, which nlpsol needs to build its
+``nlp_grad`` and finds in the library by that name),
 compiled by gcc (``-O1``) into a shared library kept in ``$GAITBENCH_CACHE/collocation`` or
 ``~/.cache/gaitbench/collocation`` (never in the source tree), named by a hash of the
 functions' serialisation, the CasADi version and the compiler flags; a later process loads
@@ -46,8 +48,9 @@ class PointFunctions:
     """The per-point functions of one model (see the module docstring)."""
 
     fun: ca.Function
-    """(x, u, z) -> (f, alg, L, g), always interpreted SX (nlpsol differentiates it once
-    for its final multiplier computation; values cost little next to jac and hess)."""
+    """(x, u, z) -> (f, alg, L, g). Compiled too: interpreted, it took ~75 % of IPOPT's
+    function time (it is inside nlp_f, nlp_g, grad_f and jac_g; table1 paper HS N = 100,
+    60 ms of a 0.22 s solve, 25 ms compiled)."""
     grad: ca.Function
     """(x, u, z) -> gL = dL/dv (1 x nv)."""
     jac: ca.Function
@@ -128,11 +131,11 @@ def point_functions(fun: ca.Function, compile: bool = True) -> PointFunctions:
     sym = _symbolic(fun)
     pf = PointFunctions(*sym, compiled=False)
     if compile:
-        so, why = _library(sym)
+        so, why = _library((*sym, sym[0].reverse(1)))
         if so is not None:
             try:
-                ext = tuple(ca.external(f.name(), str(so)) for f in sym[1:])
-                pf = PointFunctions(sym[0], *ext, compiled=True)
+                ext = tuple(ca.external(f.name(), str(so)) for f in sym)
+                pf = PointFunctions(*ext, compiled=True)
             except RuntimeError as e:
                 why = f"loading {so} failed: {str(e)[:200]}"
         if not pf.compiled:
