@@ -132,6 +132,24 @@ Two copies side by side (2-core load 2, paper HS N = 1000): 153-155 ms/it with
 OpenBLAS's default, 136-140 with one thread. Table I hard HS N = 100 against the issue's
 targets here: cold 0.497 s (median of 3), warm +1 mm 0.090 s.
 
+Then (commit 5b18efe, 2026-12-15 05:20, load ~1) the model's point function ``fun`` was
+compiled too (it had been interpreted SX, inside nlp_f, nlp_g, grad_f and jac_g: 60 of the
+85 ms of function time of a paper HS N = 100 solve). Same iterations and J, one run each
+(N = 100: medians of 5, two runs, alternating with the old code: 0.432-0.449 s cold,
+0.085-0.091 s warm):
+
+    form  scheme  N     cold  it  ms/it   warm
+    paper HS      100   0.205  20    8.1  0.032
+    paper HS      200   0.624  33   16.7  0.091
+    paper HS      400   0.965  19   44.0  0.215
+    paper HS     1000   6.434  55  110.9  1.257
+    paper trap   1000   1.153  16   58.8  0.226
+    hard  HS      100   0.358  26   10.7  0.062
+    hard  HS      200   4.269 150   27.5  0.395
+    hard  HS      400   9.441 152   60.3  0.874
+    hard  HS     1000  15.105  99  145.5 10.610
+    hard  trap   1000   6.241  80   73.5  1.137
+
 Before (derivatives='casadi', expanded SX): table1 paper HS N = 100 build 3.6 s, solve
 0.55-0.6 s, same 20 iterations and J, same load. Per iteration, IPOPT's own work (MUMPS,
 the adaptive mu oracle) is now most of the time: at N = 100 the NLP functions take ~5 ms
