@@ -78,6 +78,7 @@ class PMPSystem:
         pontryagin(xs, u, w, par) -> H
         control(w, par) -> u                    (eq. 39; |u_i| <= c)
         rhs(z, par) -> dz/dtau                  (eq. 40)
+        rhs_jacobian(z, par) -> d(dz/dtau)/dz   (4n x 4n)
         interval(z, par, h) -> z_end, dz_end/dz (4n x 4n) over M RK4 steps (variational eqs.)
         interval_w(z, par, h) -> z_end, dz_end/dw (4n x 2n), for single shooting
         flow(z, par, h) -> z_end                (the same M RK4 steps, no derivatives)
@@ -145,18 +146,43 @@ class PMPSystem:
         step = ca.Function("rk4", [z, par, hs], [self._rk4(self.rhs, z, par, hs)])
         self.flow = ca.Function("flow", [Z, E, Hm], [step.fold(M)(Z, E, Hm)],
                                 ["z", "par", "h"], ["z_end"])
-        # Variational equations: each RK4 step carries z and Phi = dz/d(unknowns) by
-        # forward AD of the step itself, so the Jacobian is exact for the discrete map.
-        zn = self._rk4(self.rhs, z, par, hs)
-        self.interval = self._sensitivity_map(z, zn, par, hs, self.nz, jit, extra)
-        self.interval_w = self._sensitivity_map(z, zn, par, hs, 2 * n, jit, extra)
+        # Variational equations: each RK4 step carries z and Phi = dz/d(unknowns), the
+        # step's own derivative (chain rule through its four stages), so the Jacobian is
+        # exact for the discrete map.
+        self.rhs_jacobian = ca.Function("rhs_jacobian", [z, par], [ca.jacobian(dz, z)],
+                                        ["z", "par"], ["A"])
+        self.interval = self._sensitivity_map(z, par, hs, self.nz, jit, extra)
+        self.interval_w = self._sensitivity_map(z, par, hs, 2 * n, jit, extra)
 
-    def _sensitivity_map(self, z, zn, par, hs, k, jit, extra):
+    def _rk4_variational(self, z, Phi, par, h):
+        """One RK4 step of z and its derivative Phi: (z_next, dz_next/dz Phi).
+
+        Each stage's derivative is the rhs Jacobian times the stage's Phi, the forward
+        derivative of ``_rk4`` written out: the same z_next, and the same Phi to rounding
+        (1e-16 measured) as ``jtimes`` of the step, in half the SX instructions (the
+        Jacobian of the rhs is formed once per stage instead of pushing nz directions
+        through it: table1 96k against 184k instructions per step, table5 183k against
+        340k; interpreted 20 steps 8.1 against 16.9 ms, 14.2 against 30.8 ms).
+        """
+        f, A = self.rhs, self.rhs_jacobian
+
+        def stage(zs, P):
+            return f(zs, par), ca.mtimes(A(zs, par), P)
+
+        k1, P1 = stage(z, Phi)
+        k2, P2 = stage(z + 0.5 * h * k1, Phi + 0.5 * h * P1)
+        k3, P3 = stage(z + 0.5 * h * k2, Phi + 0.5 * h * P2)
+        k4, P4 = stage(z + h * k3, Phi + h * P3)
+        return (z + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4),
+                Phi + h / 6.0 * (P1 + 2 * P2 + 2 * P3 + P4))
+
+    def _sensitivity_map(self, z, par, hs, k, jit, extra):
         nz, M = self.nz, self.steps_per_interval
         Phi = ca.SX.sym("Phi", nz, k)
+        zn, Pn = self._rk4_variational(z, Phi, par, hs)
         body = ca.Function(
             f"rk4_var{k}", [ca.vertcat(z, ca.vec(Phi)), par, hs],
-            [ca.vertcat(zn, ca.vec(ca.jtimes(zn, z, Phi)))],
+            [ca.vertcat(zn, ca.vec(Pn))],
         )
         if jit:
             try:
