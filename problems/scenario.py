@@ -9,6 +9,7 @@ in memory.
 
 from __future__ import annotations
 
+import difflib
 import math
 import tomllib
 from dataclasses import dataclass, field
@@ -180,7 +181,8 @@ class _Reader:
         self.used.add(k)
         if k not in self.data:
             if required or default is None:
-                raise ScenarioError(f"{self.source}: missing required field '{self.key(k)}'")
+                raise ScenarioError(f"{self.source}: missing required field "
+                                    f"'{self.key(k)}'{self._unknown_hint(k)}")
             return float(default)
         v = self.data[k]
         if isinstance(v, bool) or not isinstance(v, int | float):
@@ -201,7 +203,8 @@ class _Reader:
         self.used.add(k)
         if k not in self.data:
             if default is None:
-                raise ScenarioError(f"{self.source}: missing required field '{self.key(k)}'")
+                raise ScenarioError(f"{self.source}: missing required field "
+                                    f"'{self.key(k)}'{self._unknown_hint(k)}")
             return default
         v = self.data[k]
         if not isinstance(v, str):
@@ -221,13 +224,14 @@ class _Reader:
             raise ScenarioError(
                 f"{_where(self.source, self.key(k))} must be a list of {length} numbers, got {v!r}"
             )
-        sub = _Reader({str(i): x for i, x in enumerate(v)}, self.source, f"{self.key(k)}[")
-        out = []
-        for i in range(length):
-            sub.prefix = f"{self.key(k)}["
-            x = sub.number(str(i), **kw)
-            out.append(x)
-        return tuple(out)
+        sub = _Reader({f"{i}]": x for i, x in enumerate(v)}, self.source, f"{self.key(k)}[")
+        return tuple(sub.number(f"{i}]", **kw) for i in range(length))
+
+    def _unknown_hint(self, k: str) -> str:
+        """' (the file has ...: misspelt?)' when a key of this table is close to the
+        missing required key ``k``."""
+        near = difflib.get_close_matches(k, [str(x) for x in self.data], n=1, cutoff=0.7)
+        return f" (the file has '{self.key(near[0])}': misspelt?)" if near else ""
 
     def check_unknown(self, allowed: set[str] | None = None):
         extra = set(self.data) - (allowed if allowed is not None else self.used)
@@ -390,6 +394,10 @@ def load_scenario(path: str | Path) -> Scenario:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise ScenarioError(f"{path}: cannot read scenario file ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(
+            f"{path}: not a text (UTF-8) file: byte {exc.start} is 0x{exc.object[exc.start]:02x}"
+        ) from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

@@ -71,7 +71,10 @@ def test_a_minimal_user_scenario_gets_the_documented_defaults(tmp_path):
         (BASE + "\n[joints]\nactive = [1, 3, 4]\n", r"joints\.active"),
         (BASE + "\n[joints]\ntoe_off_knee = 'up'\n", r"joints\.toe_off_knee.*one of"),
         (BASE + "\n[cost]\nxi = [1, 1]\n", r"cost\.xi.*list of 6"),
-        (BASE + "\n[limits]\ntorque_max_Nm = [1, 1, 1, 1, 1, -1]\n", r"torque_max_Nm\[5"),
+        (BASE + "\n[limits]\ntorque_max_Nm = [1, 1, 1, 1, 1, -1]\n",
+         r"'limits\.torque_max_Nm\[5\]'"),
+        (BASE.replace("length_m", "lenght_m"),
+         r"missing required field 'step\.length_m' \(the file has 'step\.lenght_m': misspelt"),
         (BASE + "\ncolour = 'red'\n", r"unknown field.*colour"),
         (BASE + "\n[joints]\nq2_initial_deg = 5.0\n", r"joint 2 is locked"),
         ("schema = 1\nname = [", r"not valid TOML"),
@@ -82,6 +85,13 @@ def test_bad_files_are_rejected_naming_file_and_field(tmp_path, text, pattern):
     with pytest.raises(ScenarioError, match=pattern) as info:
         load_scenario(path)
     assert str(path) in str(info.value)
+
+
+def test_a_binary_file_is_a_scenario_error(tmp_path):
+    path = tmp_path / "binary.toml"
+    path.write_bytes(b"\x00\xff\xfe garbage")
+    with pytest.raises(ScenarioError, match=r"binary\.toml: not a text \(UTF-8\) file"):
+        load_scenario(path)
 
 
 def test_missing_file_is_a_scenario_error(tmp_path):
