@@ -140,7 +140,7 @@ def run_job(job: Job) -> list[dict[str, Any]]:
         msg = f"{type(exc).__name__}: {exc}"
         return [make_row(job.scenario, lab, status="error", message=msg, env=env)
                 for lab in job.labels if lab.label in job.record]
-    paper = problem.scenario.paper
+    paper, digest = problem.scenario.paper, problem.scenario.digest()
     results: dict[str, Any] = {}
     for label, path in job.guess_logs:
         results[label] = _read_back(Path(job.out) / path, problem)
@@ -167,5 +167,6 @@ def run_job(job: Job) -> list[dict[str, Any]]:
             row = make_row(problem.name, lab, result, paper=paper, log=log, env=env)
             if note:
                 row["message"] = f"{row['message']} [{note}]" if row["message"] else note
+        row["scenario_hash"] = digest
         rows.append(row)
     return rows

@@ -8,6 +8,8 @@ run's ``SolveResult``; the ``log`` column names the MCAP log that holds it.
 
 from __future__ import annotations
 
+import csv
+import io
 import math
 import os
 import tempfile
@@ -17,9 +19,12 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from .errors import ResultsFileError
+
 COLUMNS: dict[str, str] = {
     "run_id": "string",
     "scenario": "string",
+    "scenario_hash": "string",
     "method": "string",
     "solver": "string",
     "formulation": "string",
@@ -51,7 +56,8 @@ COLUMNS: dict[str, str] = {
     "versions": "string",
     "commit": "string",
 }
-"""Column -> pandas dtype. method is the suite label, solver the registry name;
+"""Column -> pandas dtype. scenario_hash is ``Scenario.digest()`` of the scenario run (empty
+when it could not be read); method is the suite label, solver the registry name;
 peak_torque is the largest over the active joints (N m); worst_constraint is the
 evaluator's constraint family of max_violation ('' when every constraint is met); message is
 the first line of a failure's reason."""
@@ -167,8 +173,14 @@ def _bool(v):
 def read_results(directory: str | Path) -> pd.DataFrame:
     """The results table of a directory (empty with the fixed columns if there is none).
 
+    The file is checked before it is used, since ``gaitbench run`` rewrites it whole and
+    would otherwise carry damage forward as blanks: every row must have the header's
+    number of fields, and every non-empty value must parse as its column's type.
+
     Raises:
         FileNotFoundError: ``directory`` does not exist.
+        ResultsFileError: the file is empty, not UTF-8 text, lacks run_id, has a row cut
+            short or a value of the wrong type (named by file, row and column).
     """
     directory = Path(directory)
     if not directory.is_dir():
@@ -176,7 +188,34 @@ def read_results(directory: str | Path) -> pd.DataFrame:
     path = directory / CSV_NAME
     if not path.exists():
         return frame([])
-    return typed(pd.read_csv(path, dtype=str, keep_default_na=False, na_values=[""]))
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise ResultsFileError(f"{path}: not a text (UTF-8) CSV file (byte {exc.start})"
+                               ) from None
+    records = list(csv.reader(io.StringIO(text)))
+    if not records or not records[0]:
+        raise ResultsFileError(f"{path}: empty file (no header row)")
+    header = records[0]
+    if "run_id" not in header:
+        raise ResultsFileError(f"{path}: no run_id column (header: {header[:4]}...)")
+    for i, rec in enumerate(records[1:], start=2):
+        if rec and len(rec) != len(header):
+            raise ResultsFileError(
+                f"{path}: line {i} has {len(rec)} fields, the header {len(header)} (cut "
+                "short or damaged); fix or remove that row")
+    raw = pd.read_csv(io.StringIO(text), dtype=str, keep_default_na=False, na_values=[""])
+    df = typed(raw)
+    for col, dtype in COLUMNS.items():
+        if dtype == "string" or col not in raw:
+            continue
+        bad = raw[col].notna() & df[col].isna() & ~raw[col].isin(["nan", "NaN", "<NA>"])
+        if bad.any():
+            i = int(np.flatnonzero(bad.to_numpy())[0])
+            raise ResultsFileError(
+                f"{path}: row {raw['run_id'].iloc[i]!s}: column {col} = {raw[col].iloc[i]!r} "
+                f"is not a {dtype} value")
+    return df
 
 
 def _atomic(path: Path, write) -> None:

@@ -1,7 +1,10 @@
 """``gaitbench run``: plan the jobs of a suite, execute them, keep the results table.
 
 The table is rewritten (atomically) by this process after every finished job, so Ctrl-C or
-a kill leaves every finished run in it, and a rerun skips them. Jobs run in this process
+a kill leaves every finished run in it, and a rerun skips them. A row counts as finished
+only while it still stands for its run: its scenario's digest (``Scenario.digest``) equals
+that of the scenario now selected, and its MCAP log, when it names one, is there and reads
+back; otherwise the run is done again and says why. Jobs run in this process
 (--jobs 1), in local worker processes (--jobs N) or on a Dask cluster (--executor dask).
 """
 
@@ -99,6 +102,39 @@ def execute(
     return rows
 
 
+def finished_runs(finished, out: Path, digests: dict[str, str], note: TextIO
+                  ) -> tuple[set[str], dict[str, str]]:
+    """(run ids to skip, run id -> log path) from the rows of ``finished``.
+
+    A row of a selected scenario is skipped only when its scenario_hash equals
+    ``digests[scenario]`` and its log (if the row names one) passes ``logs.check``; each
+    other row is reported on ``note`` and run again. Rows of other scenarios are left alone.
+    """
+    from gaitbench.logs import LogError, check
+
+    done, logs = set(), {}
+    for rid, name, digest, log in zip(finished["run_id"], finished["scenario"],
+                                      finished["scenario_hash"], finished["log"], strict=True):
+        if not isinstance(rid, str):
+            continue
+        why = ""
+        if isinstance(name, str) and name in digests and digest != digests[name]:
+            why = ("its scenario has changed since" if isinstance(digest, str) and digest
+                   else "it has no scenario digest (an older results table)")
+        elif isinstance(log, str) and log:
+            try:
+                check(out / log)
+            except LogError as exc:
+                why = f"its log cannot be read ({exc})"
+        if why:
+            print(f"gaitbench run: {rid}: running again: {why}", file=note, flush=True)
+            continue
+        done.add(rid)
+        if isinstance(log, str) and log:
+            logs[rid] = log
+    return done, logs
+
+
 def run_suite(args, out_stream: TextIO | None = None, err: TextIO | None = None) -> int:
     """The ``gaitbench run`` command (args from cli); streams default to stdout/stderr."""
     out_stream = out_stream or sys.stdout
@@ -112,11 +148,9 @@ def run_suite(args, out_stream: TextIO | None = None, err: TextIO | None = None)
     out.mkdir(parents=True, exist_ok=True)
     df = read_results(out)
     finished = df if args.retry_failed is False else df[df["success"].fillna(False)]
-    done = set(finished["run_id"].dropna())
-    logs = {r: lg for r, lg in zip(finished["run_id"], finished["log"], strict=True)
-            if isinstance(r, str) and isinstance(lg, str) and lg
-            and (out / lg).is_file()}
     scen = [(ref, sc.name) for ref, sc in sel.scenarios]
+    done, logs = finished_runs(finished, out, {sc.name: sc.digest() for _, sc in sel.scenarios},
+                               out_stream)
     jobs = plan_jobs(scen, labels, str(out), done, SPECS | {lab.label: lab for lab in labels},
                      logs)
     total = sum(len(j.record) for j in jobs)

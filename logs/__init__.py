@@ -4,10 +4,10 @@ by ``gaitbench inspect`` (``gaitbench.logs.inspect``). The file layout is in ``l
 from .encoding import SCHEMA_VERSION
 from .errors import LogError
 from .layout import FOXGLOVE_TOPICS, RECORDS, TOPICS
-from .reader import RunLog, read
+from .reader import RunLog, check, read
 from .writer import log_name, write_log
 
 __all__ = [
-    "FOXGLOVE_TOPICS", "RECORDS", "SCHEMA_VERSION", "TOPICS", "LogError", "RunLog", "log_name",
-    "read", "write_log",
+    "FOXGLOVE_TOPICS", "RECORDS", "SCHEMA_VERSION", "TOPICS", "LogError", "RunLog", "check",
+    "log_name", "read", "write_log",
 ]

@@ -102,20 +102,7 @@ def read(path: str | Path) -> RunLog:
     path = Path(path)
     try:
         with open(path, "rb") as stream:
-            head = stream.read(len(MAGIC))
-            if head != MAGIC:
-                raise LogError(f"{path}: not an MCAP file (it does not start with the MCAP magic)")
-            stream.seek(-len(MAGIC), 2)
-            if stream.read(len(MAGIC)) != MAGIC:
-                raise LogError(f"{path}: truncated MCAP file (no closing magic: the writer did "
-                               "not finish)")
-            stream.seek(0)
-            reader = make_reader(stream, validate_crcs=True)
-            if reader.get_summary() is None:
-                raise LogError(f"{path}: incomplete MCAP file (no summary section)")
-            metadata = {m.name: _decode_record(path, m.name, m.metadata)
-                        for m in reader.iter_metadata()}
-            _check_version(path, metadata)
+            reader, metadata = _open(path, stream)
             rows: dict[str, list] = {t: [] for t in TOPICS}
             for _, channel, message in reader.iter_messages(log_time_order=True):
                 if channel.message_encoding != MESSAGE_ENCODING:
@@ -136,6 +123,46 @@ def read(path: str | Path) -> RunLog:
         raise
     topics = {t: _frame(t, r) for t, r in rows.items()}
     return RunLog(path=path, metadata=metadata, topics=topics, attachments=attachments)
+
+
+def _open(path: Path, stream):
+    """(reader, metadata) of an open log after the checks that need no message: both
+    magics, the summary section, the ``run`` record and its schema version."""
+    head = stream.read(len(MAGIC))
+    if head != MAGIC:
+        raise LogError(f"{path}: not an MCAP file (it does not start with the MCAP magic)")
+    stream.seek(-len(MAGIC), 2)
+    if stream.read(len(MAGIC)) != MAGIC:
+        raise LogError(f"{path}: truncated MCAP file (no closing magic: the writer did "
+                       "not finish)")
+    stream.seek(0)
+    reader = make_reader(stream, validate_crcs=True)
+    if reader.get_summary() is None:
+        raise LogError(f"{path}: incomplete MCAP file (no summary section)")
+    metadata = {m.name: _decode_record(path, m.name, m.metadata)
+                for m in reader.iter_metadata()}
+    _check_version(path, metadata)
+    return reader, metadata
+
+
+def check(path: str | Path) -> None:
+    """The checks of ``read`` that need no message (magics, summary, run record, schema
+    version): milliseconds where ``read`` decodes every message. A chunk damaged in the
+    middle passes; ``read`` finds it.
+
+    Raises:
+        LogError: as ``read``.
+    """
+    path = Path(path)
+    try:
+        with open(path, "rb") as stream:
+            _open(path, stream)
+    except LogError:
+        raise
+    except OSError as exc:
+        raise LogError(f"{path}: cannot read log file ({exc.strerror or exc})") from None
+    except (McapError, struct.error, EOFError, ValueError, KeyError) as exc:
+        raise LogError(f"{path}: corrupt MCAP file ({type(exc).__name__}: {exc})") from None
 
 
 def _check_version(path: Path, metadata: dict[str, dict[str, Any]]):

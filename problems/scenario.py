@@ -10,9 +10,10 @@ in memory.
 from __future__ import annotations
 
 import difflib
+import hashlib
 import math
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -127,6 +128,18 @@ class Scenario:
     """File the scenario was read from."""
     notes: str = ""
     """Free text carried into reports."""
+
+    def digest(self) -> str:
+        """A 16-hex-digit hash of every value that defines the problem and the paper data
+        (not ``title``, ``source`` nor ``notes``): equal digests, same problem. Results
+        directories use it to tell a finished run from one of an edited scenario file."""
+        items = []
+        for f in fields(self):
+            if f.name in ("title", "source", "notes"):
+                continue
+            v = getattr(self, f.name)
+            items.append((f.name, sorted(v.items()) if isinstance(v, dict) else v))
+        return hashlib.sha256(repr(items).encode()).hexdigest()[:16]
 
     @property
     def locked(self) -> dict[int, float]:

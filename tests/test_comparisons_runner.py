@@ -7,6 +7,7 @@ tests check the suite machinery, not any solver.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -122,6 +123,73 @@ def test_resume_after_an_interrupted_run(fake, tmp_path, monkeypatch, capsys):
     CALLS.clear()
     assert main(args) == 0 and CALLS == []
     assert "0 to run, 2 already finished" in capsys.readouterr().out
+
+
+def test_an_edited_scenario_file_is_run_again_not_taken_as_finished(fake, tmp_path, capsys):
+    path = tmp_path / "user.toml"
+    text = Path(get_scenario("table1").source).read_text()
+    path.write_text(text.replace('name = "table1"', 'name = "user"'))
+    out = tmp_path / "r"
+    args = ["run", str(path), "--methods", "fake", "--out", str(out)]
+    assert main(args) == 0
+    before = read_results(out).set_index("run_id").loc["user__fake"]
+    CALLS.clear()
+    path.write_text(text.replace('name = "table1"', 'name = "user"')
+                    .replace("torque_max_Nm = [150,", "torque_max_Nm = [160,"))
+    assert main(args) == 0
+    assert CALLS == [("user", "fake-guess", None)]
+    assert "user__fake: running again: its scenario has changed" in capsys.readouterr().out
+    after = read_results(out).set_index("run_id").loc["user__fake"]
+    assert after["scenario_hash"] == get_scenario(str(path)).digest() != before["scenario_hash"]
+    CALLS.clear()
+    assert main(args) == 0 and CALLS == []  # and now it is finished
+
+
+@pytest.mark.parametrize("damage", ["delete", "truncate"])
+def test_a_finished_run_whose_log_is_gone_or_damaged_is_run_again(fake, tmp_path, capsys,
+                                                                  damage):
+    out = tmp_path / "r"
+    args = ["run", "table1", "--methods", "fake", "--out", str(out)]
+    assert main(args) == 0
+    log = out / read_results(out).set_index("run_id").loc["table1__fake", "log"]
+    if damage == "delete":
+        log.unlink()
+    else:
+        log.write_bytes(log.read_bytes()[:1000])
+    CALLS.clear()
+    assert main(args) == 0
+    assert CALLS == [("table1", "fake-guess", None)]
+    assert "table1__fake: running again: its log cannot be read" in capsys.readouterr().out
+    read(log)  # written again, whole
+
+
+def _cut_last_row(text: str) -> str:
+    return text[: text.rstrip("\n").rfind(",")]
+
+
+def _bad_success(text: str) -> str:
+    return text.replace(",True,", ",maybe,", 1)
+
+
+@pytest.mark.parametrize(("damage", "expected"), [
+    (_cut_last_row, r"line 3 has \d+ fields, the header \d+"),
+    (_bad_success, r"row table1__fake: column success = 'maybe' is not a boolean"),
+    (lambda text: "", "empty file"),
+])
+def test_a_damaged_results_table_is_refused_and_left_as_it_is(fake, tmp_path, capsys, damage,
+                                                              expected):
+    out = tmp_path / "r"
+    args = ["run", "table1", "table2", "--methods", "fake", "--out", str(out)]
+    assert main(args) == 0
+    csv_path = out / "results.csv"
+    csv_path.write_text(damage(csv_path.read_text()))
+    damaged = csv_path.read_bytes()
+    capsys.readouterr()
+    for argv in (["report", str(out)], args):
+        assert main(argv) == EXIT_USAGE
+        err = capsys.readouterr().err
+        assert re.search(expected, err) and str(csv_path) in err
+    assert csv_path.read_bytes() == damaged
 
 
 def test_the_chained_method_gets_its_guess_from_its_label_first(fake, tmp_path, capsys):
