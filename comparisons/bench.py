@@ -12,13 +12,13 @@ the cost of the linear algebra grows.
 from __future__ import annotations
 
 import math
-from pathlib import Path
 from typing import TextIO
 
 import numpy as np
 import pandas as pd
 
 from .errors import UsageError
+from .paths import output_dir
 from .render import to_markdown
 from .specs import MethodLabel, build_options
 
@@ -118,9 +118,8 @@ def bench_command(args, stream: TextIO) -> int:
     sizes = parse_list(args.sizes, int, "--sizes")
     schemes = parse_list(args.schemes, str, "--schemes")
     problem = Problem(get_scenario(args.scenario))
+    out = output_dir(args.out, "--out")
     df = run_bench(problem, sizes, schemes, args.formulation, stream)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     df.to_csv(out / "bench.csv", index=False)
     ok = df[df["success"]]
     fits = pd.DataFrame(

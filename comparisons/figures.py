@@ -16,6 +16,7 @@ import numpy as np
 import pandas as pd
 
 from .errors import UsageError
+from .paths import output_dir
 from .results import read_results
 
 STICK_FRAMES = 7
@@ -58,7 +59,10 @@ class Run:
         return {"ls": "-", "alpha": 1.0} if self.success else {"ls": "--", "alpha": 0.6}
 
 
-def _logs(directory: Path, rows: pd.DataFrame) -> dict[str, Run]:
+def _logs(directory: Path, rows: pd.DataFrame, stream: TextIO | None = None
+          ) -> dict[str, Run]:
+    """The runs of ``rows`` by method, read from their logs; a row whose log file is gone is
+    left out and said so on ``stream`` (a damaged log raises ``LogError``)."""
     from gaitbench.logs import read
 
     out = {}
@@ -69,6 +73,9 @@ def _logs(directory: Path, rows: pd.DataFrame) -> dict[str, Run]:
         if path.exists():
             ok = bool(r["success"]) if not pd.isna(r["success"]) else False
             out[r["method"]] = Run(read(path), ok, "" if pd.isna(r["status"]) else r["status"])
+        elif stream is not None:
+            print(f"{r['scenario']}: {r['method']} left out of the figures: its log {path} is "
+                  "missing", file=stream)
     return out
 
 
@@ -242,11 +249,11 @@ def plot_command(directory: str, out: str | None, stream: TextIO) -> int:
     df = read_results(d)
     if df.empty:
         raise UsageError(f"{directory}: no results.csv with results (run 'gaitbench run' first)")
-    target = Path(out) if out else d / "figures"
+    target = output_dir(out, "--out") if out else d / "figures"
     written: list[Path] = []
     for scenario, rows in df.groupby("scenario", sort=False):
         try:
-            logs = _logs(d, rows)
+            logs = _logs(d, rows, stream)
         except ImportError as exc:
             raise UsageError(f"plot needs gaitbench.logs ({exc})") from None
         if not logs:

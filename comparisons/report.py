@@ -11,6 +11,7 @@ import pandas as pd
 from gaitbench.problems import PAPER_SCENARIOS, get_scenario
 
 from .errors import UsageError
+from .paths import output_dir
 from .render import to_latex, to_markdown
 from .results import CSV_NAME, read_results
 from .tables import (
@@ -109,8 +110,7 @@ def report_command(directory: str, fmt: str, output: str | None, out: TextIO) ->
     tables = build_tables(fill_from_logs(df, directory), date)
     if fmt == "csv":
         if output:
-            target = Path(output)
-            target.mkdir(parents=True, exist_ok=True)
+            target = output_dir(output, "--output")
             for key, _, table in tables:
                 table.to_csv(target / f"{key}.csv")
             print(f"wrote {len(tables)} CSV tables to {target}", file=out)

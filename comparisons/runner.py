@@ -19,6 +19,7 @@ from typing import Any, TextIO
 from .errors import UsageError
 from .executors import check, stream
 from .jobs import Job, plan_jobs, run_job
+from .paths import output_dir
 from .results import read_results, upsert, write_results
 from .specs import SPECS, MethodLabel, split_labels
 
@@ -144,8 +145,7 @@ def run_suite(args, out_stream: TextIO | None = None, err: TextIO | None = None)
     check(args.jobs, args.executor, args.scheduler)
     sel = select(args.targets)
     labels = _labels(args.methods, sel.methods, err)
-    out = Path(args.out or Path("runs") / sel.name)
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_dir(args.out or Path("runs") / sel.name, "--out")
     df = read_results(out)
     finished = df if args.retry_failed is False else df[df["success"].fillna(False)]
     scen = [(ref, sc.name) for ref, sc in sel.scenarios]

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import math
 import typing
 from dataclasses import dataclass, field
 from typing import Any
@@ -105,7 +106,11 @@ def parse_label(text: str) -> MethodLabel:
         key, eq, val = item.partition("=")
         if not eq or not key.strip():
             raise MethodError(f"method label {text!r}: option override {item!r} is not key=value")
-        extra[key.strip()] = _value(val.strip())
+        value = _value(val.strip())
+        if isinstance(value, float) and not math.isfinite(value):
+            raise MethodError(f"method label {text!r}: option {key.strip()} = {val.strip()!r} "
+                              "is not a finite number")
+        extra[key.strip()] = value
     return dataclasses.replace(spec, label=text.strip(), options={**spec.options, **extra})
 
 
@@ -149,6 +154,11 @@ def build_options(spec: MethodLabel):
     kwargs = {}
     for key, val in spec.options.items():
         typ = hints.get(key)
+        container = typing.get_origin(typ) or typ
+        if container in (dict, list, tuple) and not isinstance(val, container):
+            raise MethodError(
+                f"method label {spec.label!r}: option {key} takes a {container.__name__} "
+                f"({cls.__name__}.{key}), which a label override cannot give; got {val!r}")
         if isinstance(typ, type) and issubclass(typ, enum.Enum) and not isinstance(val, typ):
             try:
                 val = typ(val)

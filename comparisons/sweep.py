@@ -15,7 +15,6 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from pathlib import Path
 from typing import TextIO
 
 import numpy as np
@@ -26,6 +25,7 @@ from gaitbench.problems import Scenario
 from .errors import UsageError
 from .executors import check
 from .executors import stream as run_stream
+from .paths import output_dir
 from .specs import build_options, parse_label
 
 
@@ -35,6 +35,8 @@ def parse_range(text: str, what: str) -> np.ndarray:
         parts = [float(v) for v in text.split(":")]
     except ValueError:
         raise UsageError(f"{what}: {text!r} is not START:STOP:COUNT") from None
+    if not all(math.isfinite(v) for v in parts):
+        raise UsageError(f"{what}: {text!r} has a value that is not a finite number")
     if len(parts) == 1:
         return np.array(parts)
     if len(parts) != 3 or parts[2] < 1 or parts[2] != int(parts[2]):
@@ -182,10 +184,11 @@ def sweep_command(args, stream: TextIO) -> int:
     if (lengths <= 0).any() or (durations <= 0).any():
         raise UsageError("--lengths and --durations must be positive")
     base = get_scenario(args.scenario)
+    if args.obstacle is not None and not (math.isfinite(args.obstacle) and args.obstacle >= 0):
+        raise UsageError(f"--obstacle {args.obstacle}: need a finite height >= 0 (m)")
+    out = output_dir(args.out, "--out")
     df = run_sweep(base, lengths, durations, args.method, args.obstacle, stream,
                    workers=args.jobs, executor=args.executor, scheduler=args.scheduler)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     df.to_csv(out / "sweep.csv", index=False)
     energy = df.assign(energy_J=df["energy_J"].where(df["success"]))
     save(_map(energy, "energy_J", f"{base.name}: energy E (J), solved cells", "viridis"),

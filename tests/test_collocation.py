@@ -12,6 +12,16 @@ def test_options_name_the_allowed_values():
         CollocationOptions(scheme="simpson")
 
 
+@pytest.mark.parametrize(("kw", "pattern"), [
+    ({"tol": float("nan")}, r"tol = nan; need a finite number > 0"),
+    ({"tol": -1.0}, r"tol = -1.0; need a finite number > 0"),
+    ({"max_iter": -3}, r"max_iter = -3; need an int >= 0"),
+])
+def test_tolerance_and_iteration_limit_are_checked_one_by_one(kw, pattern):
+    with pytest.raises(CollocationOptionsError, match=pattern):
+        CollocationOptions(**kw)
+
+
 def test_blas_threads_option_reaches_openblas_and_leaves_the_solution_alone():
     """One BLAS thread (the default) against two at N = 400, where OpenBLAS uses the
     second: the same IPOPT iterations and optimum; the count is set in the process."""

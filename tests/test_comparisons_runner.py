@@ -252,8 +252,24 @@ def test_dask_local_cluster_on_loopback_gives_the_same_rows(fake, tmp_path):
     (["run", "table1", "--methods", "fancy"], "unknown method label 'fancy'"),
     (["run", "table1", "--methods", "fake:M=3"], "unknown option(s) ['M']"),
     (["report", "/nonexistent/dir"], "no such results directory"),
+    (["run", "table1", "--methods", "fake:N=nan"], "option N = 'nan' is not a finite number"),
+    (["run", "table1", "--methods", "collocation-hard-hs:ipopt=zzz"],
+     "option ipopt takes a dict (CollocationOptions.ipopt), which a label override cannot"),
+    (["sweep", "--lengths", "nan:0.5:2"], "--lengths: 'nan:0.5:2' has a value that is not"),
+    (["sweep", "--obstacle", "inf"], "--obstacle inf: need a finite height >= 0"),
 ])
 def test_bad_input_is_one_line_and_exit_2(fake, argv, expected, capsys):
     assert main(argv) == EXIT_USAGE
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and expected in err
+
+
+def test_an_output_path_that_is_a_file_is_refused_and_kept(fake, tmp_path, capsys):
+    afile = tmp_path / "afile"
+    afile.write_text("mine")
+    for argv in (["run", "table1", "--methods", "fake", "--out", str(afile)],
+                 ["bench", "--sizes", "10", "--out", str(afile)],
+                 ["inspect", "--export", "csv", str(afile), str(afile)]):
+        assert main(argv) == EXIT_USAGE
+        assert f"{afile}: exists and is not a directory" in capsys.readouterr().err
+    assert afile.read_text() == "mine"

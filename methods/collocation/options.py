@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from itertools import pairwise
 from typing import Any, Literal, get_args
@@ -120,8 +121,12 @@ class CollocationOptions:
                 f"CollocationOptions.blas_threads = {self.blas_threads!r}; need None or an "
                 "int >= 1"
             )
-        if self.tol <= 0 or self.max_iter < 0:
-            raise CollocationOptionsError("CollocationOptions.tol must be > 0, max_iter >= 0")
+        if not (isinstance(self.tol, int | float) and math.isfinite(self.tol) and self.tol > 0):
+            raise CollocationOptionsError(
+                f"CollocationOptions.tol = {self.tol!r}; need a finite number > 0")
+        if not isinstance(self.max_iter, int) or self.max_iter < 0:
+            raise CollocationOptionsError(
+                f"CollocationOptions.max_iter = {self.max_iter!r}; need an int >= 0")
 
     @property
     def structure_key(self) -> tuple:
