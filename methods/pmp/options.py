@@ -152,7 +152,9 @@ class PMPOptions:
     ``walk_schedule='staged'`` has as many again). table3_heel_up takes 46."""
     jit: bool | Literal["auto"] = False
     """Compile the shooting functions with CasADi's JIT (gcc): slower setup, faster solve
-    (measured: one residual and Jacobian 0.21 -> 0.04 s on table3, 0.80 -> 0.25 s on table5;
+    (measured before the RK4 variational step was written by the chain rule, which halved
+    both the interpreted time and the code gcc compiles (``system``): one residual and
+    Jacobian 0.21 -> 0.04 s on table3, 0.80 -> 0.25 s on table5;
     gcc takes ~80 s / ~100 s per scenario once, then ``compiled.cache_dir`` keeps it). In a
     walk only the systems equal to the target's are compiled. 'auto': only the systems with
     five or more active joints (K = 40, 400 RK4 steps by default), whose interpreted runs

@@ -400,6 +400,12 @@ def _natural_walk(problem, options, data, out, history, stats):
     return out
 
 
+S_MARGIN = 0.5
+"""How far outside [0, 1] the arclength walk may evaluate its problems (turning points near
+the ends): a corrector iterate beyond it counts as a failed step (halved), not as a problem
+to build (the scenario and bound formulas overflow far outside, e.g. s = -1e3)."""
+
+
 def _follow(problem, options, data, y0, history, label, max_steps):
     """Pseudo-arclength continuation in (y, s) of the shooting equations of the scenarios
     and parameters ``data(s)`` = (scenario, par) from (y0, 0) past s = 1
@@ -419,10 +425,12 @@ def _follow(problem, options, data, y0, history, label, max_steps):
 
     def H(v):
         s = float(v[N])
+        if not -S_MARGIN <= s <= 1.0 + S_MARGIN:  # a corrector step out of the walk's domain
+            return np.full(N, np.inf), np.zeros((N, N + 1))
         try:
             sp, par = at(s)
             sp_d, par_d = at(s + 1e-6)
-        except GaitbenchError:
+        except (GaitbenchError, OverflowError):
             return np.full(N, np.inf), np.zeros((N, N + 1))
         r, J = sp.residual(v[:N], par)
         dr = (sp_d.residual_only(v[:N], par_d) - r) / 1e-6
