@@ -100,27 +100,16 @@ def read(path: str | Path) -> RunLog:
             the file).
     """
     path = Path(path)
-    try:
-        with open(path, "rb") as stream:
-            reader, metadata = _open(path, stream)
-            rows: dict[str, list] = {t: [] for t in TOPICS}
-            for _, channel, message in reader.iter_messages(log_time_order=True):
-                if channel.message_encoding != MESSAGE_ENCODING:
-                    raise LogError(f"{path}: topic {channel.topic} has message encoding "
-                                   f"{channel.message_encoding!r}, expected 'json'")
-                rows.setdefault(channel.topic, []).append(
-                    (message.log_time, json.loads(message.data)))
-            attachments = {a.name: bytes(a.data) for a in reader.iter_attachments()}
-    except LogError:
-        raise
-    except OSError as exc:
-        raise LogError(f"{path}: cannot read log file ({exc.strerror or exc})") from None
-    except (McapError, struct.error, EOFError, ValueError, KeyError) as exc:
-        raise LogError(f"{path}: corrupt MCAP file ({type(exc).__name__}: {exc})") from None
-    except Exception as exc:  # zstandard raises its own ZstdError on a damaged chunk
-        if type(exc).__module__.startswith("zstandard"):
-            raise LogError(f"{path}: corrupt compressed chunk ({exc})") from None
-        raise
+    with _as_log_error(path), open(path, "rb") as stream:
+        reader, metadata = _open(path, stream)
+        rows: dict[str, list] = {t: [] for t in TOPICS}
+        for _, channel, message in reader.iter_messages(log_time_order=True):
+            if channel.message_encoding != MESSAGE_ENCODING:
+                raise LogError(f"{path}: topic {channel.topic} has message encoding "
+                               f"{channel.message_encoding!r}, expected 'json'")
+            rows.setdefault(channel.topic, []).append(
+                (message.log_time, json.loads(message.data)))
+        attachments = {a.name: bytes(a.data) for a in reader.iter_attachments()}
     topics = {t: _frame(t, r) for t, r in rows.items()}
     return RunLog(path=path, metadata=metadata, topics=topics, attachments=attachments)
 
@@ -154,15 +143,25 @@ def check(path: str | Path) -> None:
         LogError: as ``read``.
     """
     path = Path(path)
+    with _as_log_error(path), open(path, "rb") as stream:
+        _open(path, stream)
+
+
+@contextlib.contextmanager
+def _as_log_error(path: Path):
+    """Turn what opening and decoding a damaged file raises into one ``LogError``."""
     try:
-        with open(path, "rb") as stream:
-            _open(path, stream)
+        yield
     except LogError:
         raise
     except OSError as exc:
         raise LogError(f"{path}: cannot read log file ({exc.strerror or exc})") from None
     except (McapError, struct.error, EOFError, ValueError, KeyError) as exc:
         raise LogError(f"{path}: corrupt MCAP file ({type(exc).__name__}: {exc})") from None
+    except Exception as exc:  # zstandard raises its own ZstdError on a damaged chunk
+        if type(exc).__module__.startswith("zstandard"):
+            raise LogError(f"{path}: corrupt compressed chunk ({exc})") from None
+        raise
 
 
 def _check_version(path: Path, metadata: dict[str, dict[str, Any]]):
