@@ -17,6 +17,7 @@ maximum-principle costate w (H = w'f - L) at local time ``at``.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import casadi as ca
@@ -48,7 +49,15 @@ class SchemeTable:
         return len(self.c) - 1
 
 
-def _lagrange_basis(nodes: np.ndarray) -> list[np.poly1d]:
+def _lagrange_basis(nodes: np.ndarray) -> tuple[np.poly1d, ...]:
+    return _basis_of(tuple(float(c) for c in nodes))
+
+
+@functools.lru_cache(maxsize=64)
+def _basis_of(nodes: tuple[float, ...]) -> tuple[np.poly1d, ...]:
+    """The Lagrange polynomials of ``nodes``, built once per node set: building them took
+    ~1.2 ms, and the evaluator calls the scheme interpolant thousands of times per run
+    (table1 paper HS N = 200: 8801 calls, 10.8 of its 11.9 s)."""
     basis = []
     for j, cj in enumerate(nodes):
         p = np.poly1d([1.0])
@@ -56,7 +65,7 @@ def _lagrange_basis(nodes: np.ndarray) -> list[np.poly1d]:
             if k != j:
                 p *= np.poly1d([1.0, -ck]) / (cj - ck)
         basis.append(p)
-    return basis
+    return tuple(basis)
 
 
 def lagrange_matrix(nodes, at) -> np.ndarray:
