@@ -94,7 +94,8 @@ def solve_end(model: FullModel, data: EndData, where: str = "") -> EndState:
         raise BoundaryError(
             f"{where}: unreachable step: the swing leg must reach {dist:.4f} m from the hip "
             f"to point {data.point} at x = {data.x:.4f} m, but reaches only "
-            f"{r4 - lw if cos_g < -1 else r4 + lw:.4f} m (check step.length_m, q1, beta)"
+            f"{r4 - lw if cos_g < -1 else r4 + lw:.4f} m (check step.length_m, "
+            "q1 (given, or from the hip travel step.mean_speed_kmh x step.duration_s), beta)"
         )
     gamma = math.acos(cos_g) * (-1.0 if data.knee_branch == "flexed" else 1.0)
     th4 = math.atan2(d[1], d[0]) - math.atan2(lw * math.sin(gamma), r4 + lw * math.cos(gamma))
