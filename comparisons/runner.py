@@ -20,7 +20,7 @@ from .errors import UsageError
 from .executors import check, stream
 from .jobs import Job, plan_jobs, run_job
 from .paths import output_dir
-from .results import read_results, upsert, write_results
+from .results import read_results, run_id, upsert, write_results
 from .specs import SPECS, MethodLabel, split_labels
 
 
@@ -103,13 +103,15 @@ def execute(
     return rows
 
 
-def finished_runs(finished, out: Path, digests: dict[str, str], note: TextIO
-                  ) -> tuple[set[str], dict[str, str]]:
+def finished_runs(finished, out: Path, digests: dict[str, str], wanted: set[str],
+                  note: TextIO) -> tuple[set[str], dict[str, str]]:
     """(run ids to skip, run id -> log path) from the rows of ``finished``.
 
-    A row of a selected scenario is skipped only when its scenario_hash equals
-    ``digests[scenario]`` and its log (if the row names one) passes ``logs.check``; each
-    other row is reported on ``note`` and run again. Rows of other scenarios are left alone.
+    A row of a selected scenario is finished only when its scenario_hash equals
+    ``digests[scenario]`` and its log (if the row names one) passes ``logs.check``; the
+    others are run again (as a row when their run id is in ``wanted``, which says so on
+    ``note``; else only if a wanted run takes its guess from them). Rows of other scenarios
+    are left alone.
     """
     from gaitbench.logs import LogError, check
 
@@ -128,7 +130,8 @@ def finished_runs(finished, out: Path, digests: dict[str, str], note: TextIO
             except LogError as exc:
                 why = f"its log cannot be read ({exc})"
         if why:
-            print(f"gaitbench run: {rid}: running again: {why}", file=note, flush=True)
+            if rid in wanted:
+                print(f"gaitbench run: {rid}: running again: {why}", file=note, flush=True)
             continue
         done.add(rid)
         if isinstance(log, str) and log:
@@ -149,8 +152,9 @@ def run_suite(args, out_stream: TextIO | None = None, err: TextIO | None = None)
     df = read_results(out)
     finished = df if args.retry_failed is False else df[df["success"].fillna(False)]
     scen = [(ref, sc.name) for ref, sc in sel.scenarios]
+    wanted = {run_id(name, lab.label) for _, name in scen for lab in labels}
     done, logs = finished_runs(finished, out, {sc.name: sc.digest() for _, sc in sel.scenarios},
-                               out_stream)
+                               wanted, out_stream)
     jobs = plan_jobs(scen, labels, str(out), done, SPECS | {lab.label: lab for lab in labels},
                      logs)
     total = sum(len(j.record) for j in jobs)
@@ -168,9 +172,6 @@ def run_suite(args, out_stream: TextIO | None = None, err: TextIO | None = None)
     rows = execute(jobs, out, workers=args.jobs, executor=args.executor,
                    scheduler=args.scheduler, on_row=on_row)
     # the exit code speaks for the whole selection, resumed runs included
-    from .results import run_id
-
-    wanted = {run_id(name, lab.label) for _, name in scen for lab in labels}
     table = read_results(out)
     failed = int((~table[table["run_id"].isin(wanted)]["success"].fillna(False)).sum())
     print(f"gaitbench run: {len(rows)} run(s) now, {failed} of {len(wanted)} failed in the "
