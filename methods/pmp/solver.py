@@ -423,15 +423,17 @@ def _follow(problem, options, data, y0, history, label, max_steps):
 
     N = y0.size
 
+    failed = (np.full(N, np.inf), np.zeros((N, N + 1)))  # the corrector halves the step
+
     def H(v):
         s = float(v[N])
         if not -S_MARGIN <= s <= 1.0 + S_MARGIN:  # a corrector step out of the walk's domain
-            return np.full(N, np.inf), np.zeros((N, N + 1))
+            return failed
         try:
             sp, par = at(s)
             sp_d, par_d = at(s + 1e-6)
         except (GaitbenchError, OverflowError):
-            return np.full(N, np.inf), np.zeros((N, N + 1))
+            return failed
         r, J = sp.residual(v[:N], par)
         dr = (sp_d.residual_only(v[:N], par_d) - r) / 1e-6
         return r, np.hstack([J, dr[:, None]])
