@@ -61,6 +61,64 @@ def test_paper_formulation_converges_under_mesh_refinement():
     assert abs(J[2] - J[1]) < 1e-4 * J[2]
 
 
+def test_multipliers_carried_to_a_finer_mesh_are_the_costate():
+    """mesh_transfer: the defect multipliers of Hermite-Simpson's Simpson row estimate the
+    costate w, which does not depend on h, so those carried from N = 100 to N = 200 match
+    the N = 200 solution's own (same local optimum) to 1 % of their largest value (measured
+    0.5 %); the Hermite row scales with h (0.8 %)."""
+    from gaitbench.methods.collocation import mesh_transfer, transcription
+
+    problem = paper_problem("table1")
+    fine = CollocationOptions(formulation="hard", N=200)
+    coarse = run(problem, CollocationOptions(formulation="hard", N=100))
+    refined = run(problem, fine, coarse)
+    assert refined.success and refined.stats["start"] == "mesh transfer (primal + dual)"
+    assert refined.stats["objective"] == pytest.approx(coarse.stats["objective"], rel=1e-6)
+    tr, _ = transcription(problem, fine)
+    lam_x, lam_g = mesh_transfer.transfer(coarse.solution.torque, tr)
+    carried = tr.layout.defect_multipliers(lam_g)
+    own = tr.layout.defect_multipliers(refined.solution.torque.lam_g)
+    for row, tol in ((0, 1e-2), (1, 2e-2)):
+        scale = np.abs(own[row]).max()
+        assert np.abs(carried[row] - own[row]).max() < tol * scale
+
+
+def test_refining_the_mesh_with_multipliers_stays_on_the_optimum_and_is_cheaper():
+    """Hard Hermite-Simpson table1 from N = 50 to N = 100: started with the carried
+    multipliers IPOPT needs 12 iterations and stays near the N = 50 solution (joint angles
+    within 0.009 rad; J 0.07307 -> 0.07421); from the re-sampled trajectory alone (the
+    homotopy route) it needs 82 and moves further (0.021 rad, J = 0.07300)."""
+    from gaitbench.methods.collocation.method import homotopy
+
+    problem = paper_problem("table1")
+    coarse = run(problem, CollocationOptions(formulation="hard", N=50))
+    fine = CollocationOptions(formulation="hard", N=100)
+    carried = run(problem, fine, coarse)
+    primal = homotopy(problem, fine, coarse)
+    assert carried.success and primal.success
+    assert carried.stats["start"] == "mesh transfer (primal + dual)"
+    assert 2 * carried.stats["iterations"] < primal.stats["iterations"]
+
+    def joint_distance(res):
+        """Largest |q - q_coarse| (rad) on the fine points."""
+        sol, ref = res.solution, coarse.solution
+        return max(np.abs(np.interp(sol.t, ref.t, ref.x[:, i]) - sol.x[:, i]).max()
+                   for i in range(problem.n))
+
+    assert joint_distance(carried) < joint_distance(primal)  # measured 0.009 vs 0.021
+
+
+def test_a_failed_carried_start_is_retried_without_and_both_attempts_are_counted():
+    problem = paper_problem("table1")
+    coarse = run(problem, CollocationOptions(formulation="paper", N=50))
+    res = run(problem, CollocationOptions(formulation="paper", N=100, max_iter=2), coarse)
+    assert not res.success
+    assert res.stats["first_attempt"] == (
+        "mesh transfer (primal + dual) Maximum_Iterations_Exceeded 2 it")
+    assert res.stats["start"] == "primal from guess"
+    assert res.stats["iterations"] == 4
+
+
 def test_warm_restart_from_own_solution_is_immediate():
     problem = paper_problem("table1")
     opts = CollocationOptions(formulation="paper", N=50)

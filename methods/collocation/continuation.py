@@ -20,7 +20,10 @@ def continuation(
 
     Problems of one structure and options of one mesh share the NLP, so after the first
     step only IPOPT runs, from the previous primal and dual solution. A change of N or of
-    the scheme re-samples the previous trajectory instead.
+    the scheme re-samples the previous trajectory and carries its multipliers over
+    (``mesh_transfer.py``): table1 hard Hermite-Simpson N = 25, 50, 100, 200, 400, 1000
+    then takes 48, 10, 8, 18, 8, 16 IPOPT iterations on one branch (J 0.070879, 0.070979,
+    0.070995, 0.070985, 0.070986, 0.070986).
 
     Args:
         steps: the (problem, options) pairs in walking order.

@@ -33,6 +33,7 @@ import numpy as np
 from gaitbench.problems.problem import Problem
 from gaitbench.problems.result import Costate, Solution, SolveResult
 
+from . import mesh_transfer
 from .biped import algebraic_guess, contact_relaxed_ub, point_model, structure_key
 from .blas import set_blas_threads
 from .interpolant import SchemeInterpolant
@@ -112,7 +113,9 @@ def run(problem: Problem, options: CollocationOptions, guess: SolveResult | None
         problem: the swing problem.
         options: transcription, start strategy (``options.start``) and IPOPT options.
         guess: an earlier result; its NLP vectors and multipliers are reused when it was
-            solved on the same transcription, else its trajectory is re-sampled.
+            solved on the same transcription, else its trajectory is re-sampled (with its
+            multipliers when it was solved on another mesh or scheme of the same
+            formulation, ``mesh_transfer.py``).
 
     Returns:
         The ``SolveResult``; success=False with IPOPT's status when IPOPT fails.
@@ -122,13 +125,18 @@ def run(problem: Problem, options: CollocationOptions, guess: SolveResult | None
         set_blas_threads(options.blas_threads)
     if not options.warm_start:
         guess = None
-    if options.formulation == "paper" or options.start == "direct":
-        return _run_direct(problem, options, guess, t_start)
     tr, _ = transcription(problem, options)
-    if options.start == "auto" and _same_nlp(guess, tr):
+    dual = _same_nlp(guess, tr) or _transferable(guess, tr)
+    if options.formulation == "paper" or options.start == "direct":
+        res = _run_direct(problem, options, guess, t_start)
+        if res.success or not _transferable(guess, tr):
+            return res
+        return _run_direct(problem, options, guess, t_start, transfer=False, prior=res)
+    if options.start == "auto" and dual:
         res = _run_direct(problem, options, guess, t_start)
         if res.success:
             return res
+        return homotopy(problem, options, guess, t_start, prior=res)
     return homotopy(problem, options, guess, t_start)
 
 
@@ -137,9 +145,20 @@ def _same_nlp(guess, tr) -> bool:
     return isinstance(prev, SchemeInterpolant) and prev.key == tr.key
 
 
-def _start_point(problem, options, tr, tau, lbx, ubx, guess):
+def _transferable(guess, tr) -> bool:
+    """The guess was solved by collocation on another mesh or scheme of the same
+    formulation and model: its multipliers can be carried over (``mesh_transfer``)."""
+    prev = guess.solution.torque if guess is not None and guess.solution is not None else None
+    return (isinstance(prev, SchemeInterpolant) and prev.key != tr.key
+            and prev.key[0] == tr.key[0] and prev.key[1][0] == tr.key[1][0]
+            and mesh_transfer.source_layout(prev, tr.layout) is not None)
+
+
+def _start_point(problem, options, tr, tau, lbx, ubx, guess, transfer=True):
     """(w0, lam_x0, lam_g0, description): the guess's own NLP vectors when it was solved on
-    this NLP, else its re-sampled trajectory (or the neutral guess) without multipliers."""
+    this NLP; else its re-sampled trajectory (or the neutral guess), with its multipliers
+    carried over (``mesh_transfer``) when it was solved on another mesh or scheme of the
+    same formulation and ``transfer``, else without multipliers."""
     model = problem.model
     if _same_nlp(guess, tr):
         prev = guess.solution.torque
@@ -147,33 +166,57 @@ def _start_point(problem, options, tr, tau, lbx, ubx, guess):
     Xs, U = _primal_guess(problem, options, tr, tau, guess)
     Xs[0], Xs[-1] = lbx[: Xs.shape[1]], model.scale_state(problem.xf)
     Z = algebraic_guess(problem, options.formulation, Xs, U)
+    w0 = tr.layout.pack(Xs, U, Z)
+    if transfer and _transferable(guess, tr):
+        lam = mesh_transfer.transfer(guess.solution.torque, tr)
+        if lam is not None:
+            return np.clip(w0, lbx, ubx), lam[0], lam[1], "mesh transfer (primal + dual)"
     start = "primal from guess" if guess is not None else "neutral guess"
-    return tr.layout.pack(Xs, U, Z), None, None, start
+    return w0, None, None, start
 
 
-def _prepare(problem, options, guess):
+def _prepare(problem, options, guess, transfer=True):
     """The cached NLP, its time grid, the end-state bounds and the starting point."""
     tr, built = transcription(problem, options)
     model = problem.model
     tau_f = problem.duration / model.scaling.time
     tau = tr.times(tau_f)
     lbx, ubx = tr.bounds(model.scale_state(problem.x0), model.scale_state(problem.xf))
-    w0, lam_x0, lam_g0, start = _start_point(problem, options, tr, tau, lbx, ubx, guess)
+    w0, lam_x0, lam_g0, start = _start_point(problem, options, tr, tau, lbx, ubx, guess,
+                                             transfer)
     return tr, built, tau_f, tau, lbx, ubx, w0, lam_x0, lam_g0, start
 
 
-def _run_direct(problem, options, guess, t_start) -> SolveResult:
+def _spent(prior: SolveResult | None) -> tuple[int, float, list[str]]:
+    """Iterations, solve time and a log entry of a failed first attempt, counted in the
+    result of the attempt that follows it."""
+    if prior is None:
+        return 0, 0.0, []
+    return (int(prior.stats["iterations"]), float(prior.stats["solve_s"]),
+            [f"{prior.stats['start']} {prior.status} {prior.stats['iterations']} it"])
+
+
+def _run_direct(problem, options, guess, t_start, transfer=True, prior=None) -> SolveResult:
     tr, built, tau_f, tau, lbx, ubx, w0, lam_x0, lam_g0, start = _prepare(
-        problem, options, guess
+        problem, options, guess, transfer
     )
-    setup_s = time.perf_counter() - t_start
+    pre_it, pre_s, log = _spent(prior)
+    setup_s = time.perf_counter() - t_start - pre_s
     out = tr.solve(tau_f, lbx, ubx, w0, lam_x0, lam_g0)
-    return _result(problem, options, tr, tau_f, tau, [out], setup_s, built, start, t_start)
+    res = _result(problem, options, tr, tau_f, tau, [out], setup_s, built, start, t_start,
+                  extra_iterations=pre_it, extra_solve_s=pre_s)
+    if log:
+        res.stats.update(first_attempt=log[0])
+    return res
 
 
 def homotopy(problem: Problem, options: CollocationOptions, guess: SolveResult | None = None,
-             t_start: float | None = None) -> SolveResult:
+             t_start: float | None = None, prior: SolveResult | None = None) -> SolveResult:
     """The 'homotopy' start of ``CollocationOptions.start`` (see there) for 'hard'.
+
+    Args:
+        prior: a failed warm attempt before this one; its iterations and solve time are
+            counted in the result.
 
     Returns:
         The result of the last step (s = 0 when it succeeded); stats add the walk:
@@ -181,16 +224,16 @@ def homotopy(problem: Problem, options: CollocationOptions, guess: SolveResult |
         (the smallest s solved, inf if none); iterations and times are totals.
     """
     t_start = time.perf_counter() if t_start is None else t_start
-    log = []
-    pre_s = pre_it = 0
+    pre_it, pre_s, log = _spent(prior)
     if guess is None or guess.solution is None:
         soft = _run_direct(problem, replace(options, formulation="paper", start="direct"),
                            None, t_start)
         log.append(f"paper {soft.status} {soft.stats['iterations']} it")
-        pre_s, pre_it = soft.stats["solve_s"], soft.stats["iterations"]
+        pre_s += soft.stats["solve_s"]
+        pre_it += soft.stats["iterations"]
         guess = soft if soft.solution is not None else None
     tr, built, tau_f, tau, lbx, ubx, w0, lam_x0, lam_g0, start = _prepare(
-        problem, options, guess
+        problem, options, guess, transfer=False
     )
     setup_s = time.perf_counter() - t_start - pre_s
     todo = [*options.homotopy_s, 0.0]
@@ -255,17 +298,18 @@ def _result(problem, options, tr: Transcription, tau_f, tau, outs: list[IpoptOut
         ]
     last = history[-1] if history else {}
     status = str(st.get("return_status", "unknown"))
+    fresh = built or tr.built_at >= t_start
     stats = {
         "iterations": extra_iterations + sum(
             int(o.stats.get("iter_count", 0)) for o in outs),
         "objective": out.objective,
         "inf_pr": last.get("inf_pr", float("nan")),
         "inf_du": last.get("inf_du", float("nan")),
-        "build_s": tr.build_s if built or tr.built_at >= t_start else 0.0,
+        "build_s": tr.build_s if fresh else 0.0,
         "setup_s": setup_s,
         "solve_s": extra_solve_s + sum(o.solve_s for o in outs),
         "total_s": time.perf_counter() - t_start,
-        "cached_nlp": not built,
+        "cached_nlp": not fresh,
         "compiled": bool(tr.points is not None and tr.points.compiled),
         "start": start,
         "n_variables": int(out.w.size),

@@ -41,8 +41,11 @@ class CollocationOptions:
     for s in ``homotopy_s`` and finally s = 0, each solve warm-starting the next from its
     primal and dual solution; a failed step is retried once at the geometric mean of the
     last solved s and the failed one. 'auto': 'direct' when ``guess`` was solved
-    on the same NLP (a warm re-solve), else 'homotopy'; if 'direct' fails, the homotopy
-    is tried from the same guess."""
+    by collocation in the same formulation (on the same NLP: a warm re-solve; on another
+    mesh or scheme: its multipliers carried over, ``mesh_transfer.py``), else 'homotopy';
+    if 'direct' fails, the homotopy is tried from the same guess (trajectory only). For
+    'paper' (and 'direct'), a failed start from carried multipliers is retried from the
+    trajectory only; the result counts both attempts (``stats['first_attempt']``)."""
     homotopy_s: tuple[float, ...] = (1.0, 0.1, 0.01)
     """Contact relaxations s of the 'homotopy' start, decreasing, > 0 (0 is appended)."""
     homotopy_direct_first: bool = True
@@ -54,7 +57,8 @@ class CollocationOptions:
     attempt fails and the walk runs after it (it fails too, at s ~ 0.09)."""
     warm_start: bool = True
     """Start from ``guess`` when one is given: its primal trajectory, and its IPOPT
-    multipliers too when it was solved on the same NLP (same structure and mesh)."""
+    multipliers too when it was solved by collocation in the same formulation and model
+    (as they are on the same NLP, carried over on another mesh or scheme)."""
     tol: float = 1e-8
     """IPOPT ``tol`` (also sets ``constr_viol_tol`` to tol / 10)."""
     max_iter: int = 1000

@@ -1,0 +1,133 @@
+"""IPOPT multipliers carried from one mesh (or scheme) to another, for warm starts.
+
+A solution on N intervals re-sampled to N' gives IPOPT a primal start only; without
+multipliers IPOPT starts its barrier afresh and walks about as far as from a cold start
+(table1 hard Hermite-Simpson, 400 -> 1000 intervals: 135 iterations, 43 s, and to another
+local optimum). The multipliers have a mesh-free meaning, so they can be carried along:
+
+- a costate row of the defects (``SchemeTable.costate_rows``: multiplier / scale ~ w at
+  the row's local time) is the costate, O(1) in h: w is interpolated in t / T and
+  multiplied by the new row's scale;
+- the other defect rows (the Hermite interpolation row of Hermite-Simpson) scale with h:
+  re-sampled with the factor h' / h between meshes of the same scheme, set to 0 across
+  schemes;
+- a multiplier at a point (algebraic equations, path constraints, bounds on controls and
+  states) is h times the point's quadrature weight times a density: the density is
+  interpolated and multiplied by the new point's h' weight. Measured between table1 hard
+  Hermite-Simpson solutions at N = 100 and 200 on the same local optimum: defect row 0
+  ratio 1.00002, row 1 2.00004 (h ratio 2), node multipliers as the weight rule says;
+- the multipliers of the fixed end states are w(0) and -w(T): copied.
+
+Only the formulation and problem structure must match (the same point functions); the
+multipliers are a start, not a claim: IPOPT's warm start from them is checked by IPOPT's
+own convergence like any other.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .interpolant import SchemeInterpolant
+from .transcription import Layout, Transcription
+
+
+def source_layout(src: SchemeInterpolant, target: Layout) -> Layout | None:
+    """The layout of ``src``'s NLP (point sizes from ``target``), or None when its vectors
+    do not fit it (another formulation or model)."""
+    t = target
+    L = Layout(src.N, src.table.m, t.nx, t.nu, t.nz, src.table.A.shape[0], t.nalg, t.ng)
+    extra = 0 if 0 in src.table.control_points else t.nu
+    n_g = L.rows * L.nx * L.N + (L.nalg + L.ng) * L.K + extra
+    if np.size(src.w) != L.nv * L.K or np.size(src.lam_g) != n_g:
+        return None
+    if np.size(src.lam_x) != L.nv * L.K:
+        return None
+    return L
+
+
+def _point_weights(table, N: int) -> np.ndarray:
+    """(K,) h-free quadrature weight of each point (shared end points summed), times 1/N."""
+    m = table.m
+    qw = np.zeros(N * m + 1)
+    for k in range(N):
+        qw[k * m : k * m + m + 1] += table.weights
+    return qw / N
+
+
+def _point_times(table, N: int) -> np.ndarray:
+    """(K,) normalised times t / T of the points."""
+    local = np.asarray(table.c[:-1], dtype=float)
+    return np.append(((np.arange(N)[:, None] + local[None, :]) / N).ravel(), 1.0)
+
+
+def _resample_points(A: np.ndarray, s_old, w_old, s_new, w_new) -> np.ndarray:
+    """Point multipliers (K, n): density A / w interpolated in time, times the new weights.
+    Points of zero weight carry no density (they are left out as sources and get 0)."""
+    if A.shape[1] == 0:
+        return np.zeros((len(s_new), 0))
+    keep = w_old > 0
+    dens = A[keep] / w_old[keep, None]
+    out = np.column_stack([np.interp(s_new, s_old[keep], dens[:, i])
+                           for i in range(A.shape[1])])
+    return out * w_new[:, None]
+
+
+def transfer(src: SchemeInterpolant, tr: Transcription) -> tuple[np.ndarray, np.ndarray] | None:
+    """(lam_x, lam_g) for ``tr`` from the multipliers of ``src`` (solved on another mesh
+    or scheme of the same formulation and model), or None when they cannot be mapped."""
+    L = tr.layout
+    S = source_layout(src, L)
+    if S is None:
+        return None
+    t_old, t_new = src.table, tr.table
+    lam_g = np.asarray(src.lam_g, dtype=float).ravel()
+    lam_x = np.asarray(src.lam_x, dtype=float).ravel()
+    s_old, s_new = _point_times(t_old, S.N), _point_times(t_new, L.N)
+    w_old, w_new = _point_weights(t_old, S.N), _point_weights(t_new, L.N)
+
+    rows_old = S.defect_multipliers(lam_g)
+    ts, ws = [], []
+    for r, at, scale in t_old.costate_rows:
+        ts.append((np.arange(S.N) + at) / S.N)
+        ws.append(rows_old[r] / scale)
+    ts, ws = np.concatenate(ts), np.vstack(ws)
+    order = np.argsort(ts, kind="stable")
+    ts, ws = ts[order], ws[order]
+
+    def costate_at(s):
+        return np.column_stack([np.interp(s, ts, ws[:, i]) for i in range(L.nx)])
+
+    costate_new = {r: (at, scale) for r, at, scale in t_new.costate_rows}
+    same_scheme = t_old.name == t_new.name and S.rows == L.rows
+    out = []
+    for r in range(L.rows):
+        if r in costate_new:
+            at, scale = costate_new[r]
+            rows = costate_at((np.arange(L.N) + at) / L.N) * scale
+        elif same_scheme:
+            mid_old = (np.arange(S.N) + 0.5) / S.N
+            mid_new = (np.arange(L.N) + 0.5) / L.N
+            rows = np.column_stack([np.interp(mid_new, mid_old, rows_old[r][:, i])
+                                    for i in range(L.nx)]) * (S.N / L.N)
+        else:
+            rows = np.zeros((L.N, L.nx))
+        out.append(rows.ravel())
+    nd = S.rows * S.nx * S.N
+    alg = lam_g[nd : nd + S.nalg * S.K].reshape(S.K, S.nalg)
+    out.append(_resample_points(alg, s_old, w_old, s_new, w_new).ravel())
+    out.append(_resample_points(S.path_multipliers(lam_g), s_old, w_old, s_new,
+                                w_new).ravel())
+    if 0 not in t_new.control_points:
+        out.append(np.zeros(L.nu))
+    X, U, Z = S.unpack(lam_x)
+    interior = X.copy()
+    interior[0] = interior[-1] = 0.0
+    X_new = _resample_points(interior, s_old, w_old, s_new, w_new)
+    X_new[0], X_new[-1] = X[0], X[-1]
+    lam_x_new = L.pack(X_new, _resample_points(U, s_old, w_old, s_new, w_new),
+                       _resample_points(Z, s_old, w_old, s_new, w_new))
+    lam_g_new = np.concatenate(out)
+    if lam_g_new.size != tr.lbg.size or not (np.all(np.isfinite(lam_g_new))
+                                             and np.all(np.isfinite(lam_x_new))):
+        return None
+    return lam_x_new, lam_g_new
