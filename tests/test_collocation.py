@@ -61,6 +61,23 @@ def test_paper_formulation_converges_under_mesh_refinement():
     assert abs(J[2] - J[1]) < 1e-4 * J[2]
 
 
+@pytest.mark.parametrize("scheme", ["trapezoidal", "hermite-simpson"])
+def test_hard_formulation_converges_under_mesh_refinement(scheme):
+    """The issue's N = 50, 100, 200 for 'hard', each mesh started from the coarser one's
+    solution (its multipliers carried over, so the walk stays on one local optimum).
+    Measured J: trapezoidal 0.075447, 0.079153, 0.081419; Hermite-Simpson 0.073070,
+    0.074213, 0.074858 (the trapezoidal cost rises as the contact, imposed at the nodes
+    only, holds at more points)."""
+    problem = paper_problem("table1")
+    J, previous = [], None
+    for N in (50, 100, 200):
+        previous = run(problem, CollocationOptions(formulation="hard", scheme=scheme, N=N),
+                       previous)
+        assert previous.success, previous.status
+        J.append(previous.stats["objective"])
+    assert abs(J[2] - J[1]) < abs(J[1] - J[0])
+
+
 def test_multipliers_carried_to_a_finer_mesh_are_the_costate():
     """mesh_transfer: the defect multipliers of Hermite-Simpson's Simpson row estimate the
     costate w, which does not depend on h, so those carried from N = 100 to N = 200 match
