@@ -2,20 +2,34 @@
 
 The ``gaitbench`` command wires ``add_arguments`` and ``run_inspect`` into its ``inspect``
 sub-command; ``python -m gaitbench.logs.inspect`` runs the same thing on its own.
+
+``--export csv DIR`` writes a self-contained folder ``DIR/<log name>/`` (``export_csv``):
+
+- ``<topic>.csv`` per topic (``biped_state.csv``, ...), the values exactly as ``read`` gives
+  them; headers are plain names (q_1..q_6 for joints 1..6, ...). The costate columns are
+  named by the coordinate they belong to, as the figures label them: ``w_q<j>`` conjugate to
+  the angle of active joint j, ``w_p<j>`` to its momentum (the log's w_1..w_2n in that
+  order). Foxglove topics hold the message as JSON text.
+- ``units.csv``: the units, one row per column of every CSV above (file, column, unit,
+  description), taken from the schemas' ``unit`` annotations ('1': dimensionless, the
+  reduced units of eqs. 13-15; empty for text and flags).
+- ``metadata.json`` (the metadata records), the attached scenario file under its own name
+  (e.g. ``table1.toml``) and ``schemas/<name>.json``, the schemas embedded in the log.
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 import math
 import sys
 from pathlib import Path
 from typing import Any, TextIO
 
-from .encoding import dumps
+from .encoding import dumps, schema
 from .errors import LogError
-from .layout import FOXGLOVE_TOPICS
+from .layout import FOXGLOVE_TOPICS, TOPICS
 from .reader import RunLog, read, time_range
 
 
@@ -34,8 +48,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("files", nargs="+", metavar="FILE", help="MCAP run logs")
     parser.add_argument("--export", nargs=2, metavar=("csv", "DIR"), action=_ExportAction,
                         dest="export_csv", default=None,
-                        help="write each topic as DIR/<log name>/<topic>.csv, and the "
-                        "metadata as metadata.json")
+                        help="write each topic as DIR/<log name>/<topic>.csv (costate "
+                        "columns w_q<j>, w_p<j> by joint), their units as units.csv (file, "
+                        "column, unit, description), the metadata as metadata.json, the "
+                        "attached scenario file and the embedded schemas (schemas/)")
     parser.add_argument("--plot", action="store_true",
                         help="write a quick-look PNG of q, torques and N_A/N_B next to each log")
 
@@ -48,6 +64,19 @@ def _fmt(v: Any) -> str:
     if isinstance(v, dict | list):
         return dumps(v)
     return str(v)
+
+
+def _iterations(log: RunLog) -> str:
+    """The ``iterations`` stat, with the number of /solver/iteration messages when they
+    differ: a method may count iterations it does not log, e.g. those of the first ('paper')
+    solve of a collocation homotopy (table1 hard HS N=20: 61 counted, 17 logged), or the
+    corrector iterations of a PMP path following, logged as one row per step."""
+    its = log.run.get("iterations")
+    df = log.topics.get("/solver/iteration")
+    logged = 0 if df is None else len(df)
+    if its is None or logged == its:
+        return _fmt(its)
+    return f"{_fmt(its)} ({logged} logged on /solver/iteration)"
 
 
 def summary(log: RunLog) -> str:
@@ -80,7 +109,7 @@ def summary(log: RunLog) -> str:
                       f"{len(state)} samples from {_fmt(run.get('motion_source'))})")
     else:
         row("motion", "none recorded")
-    row("solver", f"iterations = {_fmt(run.get('iterations'))}   setup = "
+    row("solver", f"iterations = {_iterations(log)}   setup = "
                   f"{_fmt(run.get('setup_s'))} s   solve = {_fmt(run.get('solve_s'))} s")
     lines.append("  topics")
     for topic, df in log.topics.items():
@@ -104,17 +133,83 @@ def summary(log: RunLog) -> str:
     return "\n".join(lines)
 
 
+def costate_columns(active_joints: list[int]) -> list[str]:
+    """Names of the costate columns w_1..w_2n by coordinate: ``w_q<j>`` then ``w_p<j>`` for
+    the active joints j in order (as the figures label them)."""
+    return [f"w_q{j}" for j in active_joints] + [f"w_p{j}" for j in active_joints]
+
+
+def _costate_names(log: RunLog, df) -> dict[str, str]:
+    """w_i -> w_q<j> / w_p<j>, empty if the log's active joints do not fit its columns."""
+    active = log.run.get("active_joints") or []
+    old = [f"w_{i}" for i in range(1, 2 * len(active) + 1)]
+    w_cols = [c for c in df.columns if c.startswith("w_")]
+    if not active or sorted(w_cols) != sorted(old):
+        return {}
+    return dict(zip(old, costate_columns(active), strict=True))
+
+
+def _unit_rows(file: str, topic: str, columns: list[str], renamed: dict[str, str]):
+    """(file, column, unit, description) of each column, from the topic's schema."""
+    if topic in FOXGLOVE_TOPICS:
+        for col in columns:
+            yield (file, col, "ns" if col == "log_time_ns" else "",
+                   "log time" if col == "log_time_ns" else f"{TOPICS[topic]} message (JSON)")
+        return
+    props = schema(TOPICS[topic]).get("properties", {})
+    back = {v: k for k, v in renamed.items()}
+    for col in columns:
+        orig = back.get(col, col)
+        field, _, index = orig.rpartition("_")
+        if field in props and index.isdigit() and props[field].get("type") == "array":
+            prop, part = props[field], f"{field}[{index}]: "
+        else:
+            prop, part = props.get(orig), ""
+        if prop is None:
+            yield file, col, "", f"not declared in {TOPICS[topic]}"
+            continue
+        desc = part + prop.get("description", "")
+        if col != orig:
+            kind = "angle" if col.startswith("w_q") else "momentum"
+            desc = f"costate conjugate to the scaled {kind} of joint {col[3:]} ({orig})"
+        yield file, col, prop.get("unit", ""), desc
+
+
+def _safe_name(name: str, taken: set[str]) -> str:
+    base = Path(name).name or "attachment"
+    return base if base not in taken else f"attachment_{base}"
+
+
 def export_csv(log: RunLog, folder: Path) -> Path:
-    """Write each topic of ``log`` as CSV (Foxglove topics with the message as JSON text) and
-    the metadata as JSON into ``folder/<log stem>/``. Returns that folder."""
+    """Write ``log`` as the self-contained folder ``folder/<log stem>/`` of the module
+    docstring (topic CSVs, units.csv, metadata.json, the attached scenario file, schemas/).
+    Returns that folder."""
     out = folder / log.path.stem
     out.mkdir(parents=True, exist_ok=True)
+    units = [("file", "column", "unit", "description")]
+    written = {"units.csv", "metadata.json", "schemas"}
     for topic, df in log.topics.items():
         name = topic.strip("/").replace("/", "_") + ".csv"
+        renamed = {}
         if topic in FOXGLOVE_TOPICS:
             df = df.assign(message=[dumps(m) for m in df["message"]])
+        elif topic == "/biped/costate":
+            renamed = _costate_names(log, df)
+            df = df.rename(columns=renamed)
         df.to_csv(out / name, index=False)
+        written.add(name)
+        units.extend(_unit_rows(name, topic, list(df.columns), renamed))
+    with open(out / "units.csv", "w", newline="") as f:
+        csv.writer(f).writerows(units)
     (out / "metadata.json").write_text(json.dumps(log.metadata, indent=2) + "\n")
+    for name, data in log.attachments.items():
+        name = _safe_name(name, written)
+        (out / name).write_bytes(data)
+        written.add(name)
+    if log.schemas:
+        (out / "schemas").mkdir(exist_ok=True)
+        for name, data in log.schemas.items():
+            (out / "schemas" / f"{Path(name).name}.json").write_bytes(data)
     return out
 
 

@@ -1,7 +1,9 @@
 """The file layout every reader relies on: topics, their schemas, metadata record names.
 
 Topics (log_time = motion time from the start of the swing, in ns, except
-``/solver/iteration`` whose log_time is the iteration number in ns):
+``/solver/iteration`` whose log_time is the message's index in ns; units and the meaning of
+each field are in the schemas, ``schemas/<name>.json``, with a ``unit`` annotation per
+number):
 
 ====================  ==========================  =========================================
 topic                 schema                      fields
@@ -10,8 +12,9 @@ topic                 schema                      fields
 /biped/torque         gaitbench.BipedTorque       t, tau (6, N m; locked joint: holding
                                                   torque of its lock)
 /biped/contact        gaitbench.BipedContact      t, N_A, N_B, F_X (N)
-/biped/costate        gaitbench.Costate           t, w (2n)
-/solver/iteration     gaitbench.SolverIteration   iter, objective, inf_pr, inf_du, ...
+/biped/costate        gaitbench.Costate           t, w (2n: the scaled angles' then the
+                                                  momenta's, active joints in order)
+/solver/iteration     gaitbench.SolverIteration   iter, then the method's fields
 /evaluator/resim      gaitbench.Resim             t, q (6), dq (6)
 /biped/scene          foxglove.SceneUpdate        the step drawn in 3D
 /tf                   foxglove.FrameTransforms    world -> link1..link6

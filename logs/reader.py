@@ -34,6 +34,8 @@ class RunLog:
     name_1..name_k (q_1..q_6); null as NaN. Foxglove topics: columns log_time_ns, message."""
     attachments: dict[str, bytes] = field(repr=False)
     """Attachment name (the scenario file's name) -> its bytes."""
+    schemas: dict[str, bytes] = field(default_factory=dict, repr=False)
+    """Schema name -> the schema text embedded in the file (what it was written with)."""
 
     @property
     def run(self) -> dict[str, Any]:
@@ -110,8 +112,10 @@ def read(path: str | Path) -> RunLog:
             rows.setdefault(channel.topic, []).append(
                 (message.log_time, json.loads(message.data)))
         attachments = {a.name: bytes(a.data) for a in reader.iter_attachments()}
+        schemas = {sc.name: bytes(sc.data) for sc in reader.get_summary().schemas.values()}
     topics = {t: _frame(t, r) for t, r in rows.items()}
-    return RunLog(path=path, metadata=metadata, topics=topics, attachments=attachments)
+    return RunLog(path=path, metadata=metadata, topics=topics, attachments=attachments,
+                  schemas=schemas)
 
 
 def _open(path: Path, stream):

@@ -357,3 +357,99 @@ def test_a_motion_that_cannot_be_completed_still_gives_a_file(table1, tmp_path):
     assert log.run["log_note"].startswith("motion not recorded:")
     assert log.topics["/biped/state"].empty and len(log.topics["/solver/iteration"]) == 2
     assert log.run["status"] == "converged"
+
+
+def _numbers(node: dict, where: str):
+    """(path, property) of every number-valued property of a schema (arrays by items)."""
+    for key, prop in node.get("properties", {}).items():
+        kind = prop.get("type")
+        if kind == "array":
+            kind = prop.get("items", {}).get("type")
+        if kind in ("number", "integer"):
+            yield f"{where}.{key}", prop
+
+
+@pytest.mark.parametrize("name", sorted(s for s in set(TOPICS.values()) if "gaitbench" in s))
+def test_gaitbench_schemas_say_how_null_is_written_and_give_every_unit(name):
+    s = schema(name)
+    # The writer writes non-finite numbers as null (test_non_finite_numbers_are_written_as_null);
+    # the description says so, why the types stay single names, and what to validate with.
+    assert "null" in s["description"] and "nullable=True" in s["description"]
+    assert "Foxglove" in s["description"]
+    assert plain([math.nan, math.inf, 1.0]) == [None, None, 1.0]
+    loose = schema(name, nullable=True)
+    for path, prop in _numbers(s, name):
+        assert prop.get("unit"), f"{path}: no unit"
+        assert prop.get("description"), f"{path}: no description"
+    for key, strict in s["properties"].items():
+        nullable = loose["properties"][key]
+        if strict["type"] == "array":
+            strict, nullable = strict["items"], nullable["items"]
+        if strict["type"] == "number":
+            assert nullable["type"] == ["number", "null"], key
+
+
+class _Square:
+    """r(y) = y^2 - 2: a shooting problem for the PMP method's own iterations."""
+
+    def residual(self, y, par):
+        return y * y - 2.0, np.diag(2.0 * y)
+
+
+def _histories(table1):
+    """The history rows the three methods write (short real runs; PMP's Newton,
+    Levenberg-Marquardt and path following on a small system, a full PMP solve takes ~17 s
+    on the loaded 2-core machine)."""
+    from gaitbench.methods import solve
+    from gaitbench.methods.collocation.options import CollocationOptions
+    from gaitbench.methods.pmp.embedding import follow_path
+    from gaitbench.methods.pmp.shooting import levenberg_marquardt, newton
+    from gaitbench.methods.scp.options import SCPOptions
+
+    out = {}
+    res = solve(table1, "collocation", CollocationOptions(N=10, max_iter=3), evaluate=False)
+    out["collocation"] = res.history
+    res = solve(table1, "scp", SCPOptions(N=20, max_iter=3), evaluate=False)
+    out["scp"] = res.history
+    pmp: list[dict] = []
+    y0 = np.array([1.0, 3.0])
+    newton(_Square(), y0, [0.1], 1e-12, 20, 1e-8, pmp, "target eps=0.1")
+    levenberg_marquardt(_Square(), y0, [0.0], 1e-12, 20, pmp, "target eps=0")
+    r0 = _Square().residual(y0, None)[0]
+
+    def H(v):
+        r, J = _Square().residual(v[:2], None)
+        return r - (1.0 - v[2]) * r0, np.hstack([J, r0[:, None]])
+
+    follow_path(H, np.concatenate([y0, [0.0]]), pmp, "embedding", 0.1)
+    out["pmp"] = pmp
+    return out
+
+
+def test_solver_iteration_schema_declares_every_field_the_methods_write(table1, tmp_path):
+    s = schema("gaitbench.SolverIteration")
+    props = s["properties"]
+    assert s["additionalProperties"]  # other fields still pass
+    validator = jsonschema.Draft202012Validator(schema("gaitbench.SolverIteration",
+                                                       nullable=True))
+    for method, history in _histories(table1).items():
+        assert history, method
+        keys = set().union(*history)
+        assert keys <= set(props), f"{method}: undeclared {sorted(keys - set(props))}"
+        for key in keys:
+            assert props[key]["description"], key
+            if props[key]["type"] in ("number", "integer"):
+                assert props[key]["unit"], key
+        label = {"collocation": "collocation", "pmp": "PMP", "scp": "SCP"}[method]
+        for key in keys - {"iter"}:
+            assert label in props[key]["description"], (method, key)
+        # Written as messages they validate, with their declared types (and null for
+        # non-finite numbers, e.g. Clarabel's qp_eps None).
+        result = guess_result(table1, history=history)
+        path = write_log(tmp_path / f"{method}.mcap", table1, result)
+        with open(path, "rb") as f:
+            msgs = [json.loads(m.data) for _, _, m in
+                    make_reader(f).iter_messages(topics=["/solver/iteration"])]
+        assert len(msgs) == len(history)
+        for msg in msgs:
+            validator.validate(msg)

@@ -4,14 +4,18 @@ from __future__ import annotations
 
 import argparse
 import io
+import json
+from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 from test_logs import guess_result
 
-from gaitbench.logs import read, write_log
-from gaitbench.logs.inspect import add_arguments, main, run_inspect
+from gaitbench.logs import TOPICS, read, write_log
+from gaitbench.logs.encoding import schema
+from gaitbench.logs.inspect import add_arguments, costate_columns, main, run_inspect
 from gaitbench.problems import SolveResult
 
 
@@ -73,3 +77,65 @@ def test_add_arguments_gives_the_names_the_gaitbench_command_reads():
     assert (args.export_csv, args.plot) == (None, False)
     with pytest.raises(SystemExit):
         parser.parse_args(["a.mcap", "--export", "xlsx", "out"])
+
+
+def test_export_is_self_contained_costates_by_coordinate_units_scenario_schemas(table1,
+                                                                                 tmp_path):
+    r = guess_result(table1)
+    K, n = len(r.costate.t), table1.n
+    w = np.arange(K * 2 * n, dtype=float).reshape(K, 2 * n) / 7.0  # w_i distinct per column
+    r = replace(r, costate=replace(r.costate, w=w))
+    path = write_log(tmp_path / "w.mcap", table1, r)
+    assert main([str(path), "--export", "csv", str(tmp_path / "csv")]) == 0
+    out = tmp_path / "csv" / "w"
+    active = [j + 1 for j in table1.model.active]
+    assert active == [1, 3, 4, 5]
+    cs = pd.read_csv(out / "biped_costate.csv")
+    # The figures' names: w_q<j> conjugate to joint j's angle, w_p<j> to its momentum.
+    assert list(cs.columns) == ["t", "w_q1", "w_q3", "w_q4", "w_q5",
+                                "w_p1", "w_p3", "w_p4", "w_p5"]
+    assert costate_columns(active) == list(cs.columns[1:])
+    np.testing.assert_array_equal(cs[["w_q3", "w_p3"]].to_numpy(), w[:, [1, n + 1]])
+    log = read(path)
+    # The values are exactly those of the log (only the costate header changes).
+    for topic in ("/biped/state", "/biped/torque", "/biped/contact", "/biped/costate",
+                  "/solver/iteration"):
+        back = pd.read_csv(out / (topic.strip("/").replace("/", "_") + ".csv"))
+        np.testing.assert_array_equal(back.to_numpy(dtype=float),
+                                      log.topics[topic].to_numpy(dtype=float))
+    # units.csv: one row per column of every CSV, the units of the schemas.
+    units = pd.read_csv(out / "units.csv", keep_default_na=False)
+    for csv_file in sorted(out.glob("*.csv")):
+        if csv_file.name != "units.csv":
+            cols = list(pd.read_csv(csv_file, nrows=0).columns)
+            assert list(units.loc[units.file == csv_file.name, "column"]) == cols
+    unit = {(f, c): u for f, c, u in units[["file", "column", "unit"]].itertuples(index=False)}
+    assert unit["biped_state.csv", "t"] == "s" and unit["biped_state.csv", "q_3"] == "rad"
+    assert unit["biped_state.csv", "dq_1"] == "rad/s"
+    assert unit["biped_state.csv", "p_6"] == "kg m^2/s"
+    assert unit["biped_torque.csv", "tau_4"] == "N m"
+    assert unit["biped_contact.csv", "N_B"] == "N" and unit["tf.csv", "log_time_ns"] == "ns"
+    assert unit["biped_costate.csv", "w_q3"] == "1"
+    desc = units.set_index(["file", "column"]).loc[("biped_costate.csv", "w_q3"), "description"]
+    assert "angle of joint 3" in desc and "(w_2)" in desc
+    # The attached scenario file under its own name, the schemas the log was written with.
+    assert (out / "table1.toml").read_bytes() == log.attachments["table1.toml"]
+    assert (out / "table1.toml").read_bytes() == Path(table1.scenario.source).read_bytes()
+    assert {p.stem for p in (out / "schemas").iterdir()} == set(TOPICS.values())
+    for name in TOPICS.values():
+        assert (out / "schemas" / f"{name}.json").read_bytes() == log.schemas[name]
+    assert json.loads(log.schemas["gaitbench.Costate"]) == schema("gaitbench.Costate")
+
+
+def test_summary_says_when_the_iterations_stat_and_the_logged_iterations_differ(table1,
+                                                                              tmp_path):
+    r = guess_result(table1)  # two history rows
+    other = write_log(tmp_path / "other.mcap", table1,
+                      replace(r, stats={**r.stats, "iterations": 61}))
+    same = write_log(tmp_path / "same.mcap", table1,
+                     replace(r, stats={**r.stats, "iterations": 2}))
+    out = io.StringIO()
+    assert run_inspect([str(other), str(same)], out=out) == 0
+    first, second = out.getvalue().split("\n\n")
+    assert "iterations = 61 (2 logged on /solver/iteration)   setup" in first
+    assert "iterations = 2   setup" in second and "logged on" not in second
