@@ -6,7 +6,11 @@ log(N) over the successful runs of each (scheme, start); ``exponent_per_iteratio
 same slope of the solve time per IPOPT iteration. The two differ because the iteration
 count changes with N (other local optima, other paths: table1 hard HS takes 26 iterations
 at N = 100 and 150 at N = 200), so the per-iteration slope is the one that measures how
-the cost of the linear algebra grows.
+the cost of the linear algebra grows. Warm solves start from the coarser solution's
+primal and dual values (``methods/collocation/mesh_transfer.py``) and so stay on its local
+optimum; cold and warm rows of one N can therefore show different energies (other optima).
+bench.csv and bench_fit.csv carry the scenario, formulation, date, cpu, versions and
+commit of the run.
 """
 
 from __future__ import annotations
@@ -94,9 +98,11 @@ def bench_figure(ok: pd.DataFrame, sizes: list[int], schemes: list[str], title: 
     fig, ax = plt.subplots(figsize=(5.5, 4))
     for (s, st), g in ok.groupby(["scheme", "start"]):
         k = fitted_exponent(g["N"], g["solve_s"])
+        slope = f"slope {k:.2f}, {len(g)} points" if math.isfinite(k) else \
+            "no slope: 1 point"
         ax.loglog(g["N"], g["solve_s"], "o-" if st == "cold" else "s--",
                   color=f"C{schemes.index(s) % 10}" if s in schemes else None,
-                  label=f"{s}, {st} start (slope {k:.2f})")
+                  label=f"{s}, {st} start ({slope})")
     ax.set_xticks(sorted(sizes))
     ax.xaxis.set_major_formatter(ScalarFormatter())
     ax.xaxis.set_minor_formatter(NullFormatter())
@@ -106,7 +112,21 @@ def bench_figure(ok: pd.DataFrame, sizes: list[int], schemes: list[str], title: 
                  "(successful runs; slope = fitted exponent of N)", fontsize=10)
     if not ok.empty:
         ax.legend(fontsize=7)
+    else:
+        ax.text(0.5, 0.5, "no successful runs (see bench.csv)", transform=ax.transAxes,
+                ha="center", va="center", color="C3")
     return fig
+
+
+def provenance(scenario: str, formulation: str) -> dict[str, str]:
+    """Columns that name what produced a bench table: scenario, formulation, date and
+    ``environment()`` (cpu, versions, commit)."""
+    import datetime as dt
+
+    from .environment import environment
+
+    return {"scenario": scenario, "formulation": formulation,
+            "date": dt.datetime.now().strftime("%Y-%m-%d %H:%M"), **environment()}
 
 
 def bench_command(args, stream: TextIO) -> int:
@@ -120,15 +140,17 @@ def bench_command(args, stream: TextIO) -> int:
     problem = Problem(get_scenario(args.scenario))
     out = output_dir(args.out, "--out")
     df = run_bench(problem, sizes, schemes, args.formulation, stream)
-    df.to_csv(out / "bench.csv", index=False)
     ok = df[df["success"]]
     fits = pd.DataFrame(
         [{"scheme": s, "start": st, "exponent": fitted_exponent(g["N"], g["solve_s"]),
-          "exponent_per_iteration": fitted_exponent(g["N"], g["ms_per_iteration"])}
+          "exponent_per_iteration": fitted_exponent(g["N"], g["ms_per_iteration"]),
+          "points": len(g)}
          for (s, st), g in ok.groupby(["scheme", "start"])],
-        columns=["scheme", "start", "exponent", "exponent_per_iteration"],
+        columns=["scheme", "start", "exponent", "exponent_per_iteration", "points"],
     )
-    fits.to_csv(out / "bench_fit.csv", index=False)
+    stamp = provenance(problem.name, args.formulation)
+    df.assign(**stamp).to_csv(out / "bench.csv", index=False)
+    fits.assign(**stamp).to_csv(out / "bench_fit.csv", index=False)
     save(bench_figure(ok, sizes, schemes, f"{problem.name}, {args.formulation}"),
          out / "bench")
     print(to_markdown(df.set_index("scheme")), file=stream)

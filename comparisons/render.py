@@ -9,23 +9,27 @@ import pandas as pd
 
 FORMATS = {
     "energy_J": ".1f", "dE_pct": "+.1f", "mean_speed_kmh": ".2f", "single_support_pct": ".0f",
-    "max_violation": ".1e", "dyn_consistency": ".1e", "success_pct": ".0f", "energy": ".3f",
-    "setup_s": ".3f", "solve_s": ".3f", "iterations": ".3f", "runs": "d", "total_s": ".1f",
-    "paper": ".1f",
+    "max_violation": ".1e", "dyn_consistency": ".1e", "success_pct": ".0f",
+    "feasible_pct": ".0f", "energy_ratio": ".3f", "setup_ratio": ".3f", "solve_ratio": ".3f",
+    "iterations_ratio": ".3f", "runs": "d", "total_s": ".1f", "paper": ".1f",
 }
 """Number format per column; other numbers use .4g."""
 
 BEST = {
     "dE_pct": "absmin", "max_violation": "min", "dyn_consistency": "min", "success_pct": "max",
-    "energy": "min", "setup_s": "min", "solve_s": "min", "iterations": "min",
+    "feasible_pct": "max", "energy_ratio": "min", "setup_ratio": "min", "solve_ratio": "min",
+    "iterations_ratio": "min",
 }
-"""Which value of a column is best (bold in LaTeX); the 'paper' row never competes."""
+"""Which value of a column is best (bold in LaTeX). The 'paper' row never competes, nor
+does a row whose run failed (success 'no') or a method with no successful run
+(success_pct 0), except in success_pct and feasible_pct themselves."""
 
 LATEX_NAMES = {
     "energy_J": "$E$ (J)", "dE_pct": r"$\Delta E$ (\%)", "mean_speed_kmh": r"$\bar v$ (km/h)",
     "single_support_pct": r"$P$ (\%)", "max_violation": "max viol.",
     "dyn_consistency": "dyn. cons. (m)", "success_pct": r"success (\%)",
-    "energy": "energy", "setup_s": "setup", "solve_s": "solve", "iterations": "iter.",
+    "energy_ratio": "energy", "setup_ratio": "setup", "solve_ratio": "solve",
+    "iterations_ratio": "iter.", "feasible_pct": r"feasible (\%)", "status": "status",
     "total_s": "time (s)", "worst_constraint": "worst",
 }
 
@@ -51,10 +55,17 @@ def best_rows(df: pd.DataFrame) -> dict[str, set]:
     """Column -> index labels holding its best value (ties all count)."""
     out: dict[str, set] = {}
     rows = df.drop(index=[i for i in df.index if i == "paper"])
+    failed = pd.Series(False, index=rows.index)
+    if "success" in rows:
+        failed |= rows["success"].astype("boolean").fillna(False).eq(False)
+    if "success_pct" in rows:
+        failed |= pd.to_numeric(rows["success_pct"], errors="coerce").fillna(0).eq(0)
     for col, rule in BEST.items():
         if col not in rows:
             continue
         vals = pd.to_numeric(rows[col], errors="coerce").astype(float)
+        if col not in ("success_pct", "feasible_pct"):
+            vals = vals.where(~failed)
         if rule == "absmin":
             vals = vals.abs()
         if vals.notna().sum() < 2:
@@ -68,12 +79,19 @@ def to_markdown(df: pd.DataFrame, default: str = ".4g") -> str:
     """A GitHub-flavoured Markdown table (index as the first column); ``default`` as in
     ``cell``."""
     head = [df.index.name or ""] + [str(c) for c in df.columns]
-    lines = ["| " + " | ".join(head) + " |",
-             "|" + "|".join(["---"] + ["---:"] * len(df.columns)) + "|"]
+    align = ["---:" if pd.api.types.is_numeric_dtype(df[c]) and not
+             pd.api.types.is_bool_dtype(df[c]) else "---" for c in df.columns]
+    lines = ["| " + " | ".join(_md(h) for h in head) + " |",
+             "|" + "|".join(["---", *align]) + "|"]
     for idx, row in df.iterrows():
         cells = [str(idx)] + [cell(row[c], c, default) for c in df.columns]
-        lines.append("| " + " | ".join(cells) + " |")
+        lines.append("| " + " | ".join(_md(c) for c in cells) + " |")
     return "\n".join(lines)
+
+
+def _md(text: str) -> str:
+    """A Markdown table cell: '|' escaped so that it does not split the cell."""
+    return text.replace("|", r"\|")
 
 
 def _tex(text: str) -> str:

@@ -15,9 +15,11 @@ from .paths import output_dir
 from .render import to_latex, to_markdown
 from .results import CSV_NAME, read_results
 from .tables import (
+    SHIFTS,
     common_solved,
     energy_overview,
     environment_table,
+    feasibility_overview,
     method_comparison,
     reproduction_table,
 )
@@ -46,7 +48,12 @@ def build_tables(df: pd.DataFrame, date: str) -> list[tuple[str, str, pd.DataFra
     in the order of the results), the method comparison."""
     tables = [("environment", "Environment", environment_table(df, date))]
     tables.append(("energies", "Energy E (J) per scenario: the paper's and each method's "
-                   "(blank: the run failed)", energy_overview(df)))
+                   "(blank: the run failed; see the next table for which are feasible)",
+                   energy_overview(df)))
+    tables.append(("feasible", "Feasible: the evaluator's verdict on each converged run "
+                   "(every constraint on the fine grid within FEASIBILITY_TOL: 1e-6 end "
+                   "state, 1e-3 rad joints, 1 mm clearance, 0.1 % torque box, 8.6 N contact;"
+                   " blank: the run failed)", feasibility_overview(df)))
     present = list(dict.fromkeys(df["scenario"]))
     order = [s for s in PAPER_SCENARIOS if s in present] + \
         [s for s in present if s not in PAPER_SCENARIOS]
@@ -56,10 +63,41 @@ def build_tables(df: pd.DataFrame, date: str) -> list[tuple[str, str, pd.DataFra
                        f"Reproduction: {scenario}" + (f": {caption}" if caption else ""),
                        reproduction_table(df, scenario)))
     common = common_solved(df)
-    tables.append(("methods", "Method comparison (shifted geometric means, best = 1; energy "
-                   f"over the {len(common)} scenario(s) solved by every method that solved "
-                   "any)", method_comparison(df)))
+    shifts = ", ".join(f"{k} {v:g}" for k, v in SHIFTS.items())
+    tables.append(("methods", "Method comparison: *_ratio columns are shifted geometric "
+                   f"means divided by the best method's (best = 1; shifts {shifts}; a failed "
+                   "run counts as the suite's largest value); energy_ratio over the "
+                   f"{len(common)} scenario(s) solved by every method that solved any; "
+                   "max_violation and dyn_consistency are the largest over the method's "
+                   "converged runs", method_comparison(df)))
+    tables.append(("columns", "Columns and units", columns_table()))
     return tables
+
+
+COLUMN_UNITS = {
+    "success": "the solver's own convergence test (yes / no)",
+    "feasible": "the evaluator's verdict: every constraint family within FEASIBILITY_TOL "
+                "on the fine grid (yes / no)",
+    "energy_J": "E = integral of sum |dq_i Q_i| dt (J); a failed run's is its last iterate's",
+    "dE_pct": "(E - E_paper) / E_paper (%), converged runs only",
+    "mean_speed_kmh": "mean hip speed over the swing (km/h)",
+    "single_support_pct": "hip travel over the step length (%)",
+    "max_violation": "largest violation on the fine grid, in the unit of worst_constraint: "
+                     "end_state rad or rad/s, joint_bounds rad, clearance m, torque_box "
+                     "fraction of Q_max, contact_A / contact_B N",
+    "dyn_consistency": "re-simulated final heel position minus its target (m)",
+    "total_s": "wall time of the run (s)",
+    "status": "the solver's status where it did not converge",
+    "success_pct, feasible_pct": "share of the method's runs (%)",
+    "*_ratio": "shifted geometric mean / best method's (adimensional)",
+}
+"""The report's legend (results.COLUMNS documents results.csv the same way)."""
+
+
+def columns_table() -> pd.DataFrame:
+    """The legend of the report's columns."""
+    return pd.DataFrame({"meaning and unit": list(COLUMN_UNITS.values())},
+                        index=pd.Index(list(COLUMN_UNITS), name="column"))
 
 
 def render(tables: list[tuple[str, str, pd.DataFrame]], fmt: str) -> str:
@@ -77,21 +115,29 @@ def render(tables: list[tuple[str, str, pd.DataFrame]], fmt: str) -> str:
 
 
 def fill_from_logs(df: pd.DataFrame, directory: str | Path) -> pd.DataFrame:
-    """``df`` with worst_constraint filled in from each run's log where it is missing (a
-    table written before the column existed); rows without a readable log stay as they are.
-    """
+    """``df`` with worst_constraint and feasible filled in from each run's log where they
+    are missing (a table written before the columns existed); rows without a readable log
+    stay as they are."""
     from gaitbench.logs import LogError, read
+    from gaitbench.problems.evaluator import feasible
 
     df = df.copy()
     for i, row in df.iterrows():
-        if not pd.isna(row["worst_constraint"]) or pd.isna(row["log"]) or not row["log"]:
+        missing = pd.isna(row["worst_constraint"]) or pd.isna(row["feasible"])
+        if not missing or pd.isna(row["log"]) or not row["log"]:
             continue
         try:
             families = read(Path(directory) / row["log"]).metadata["evaluation"]["violations"]
-        except (LogError, KeyError, OSError):
+        except (LogError, KeyError, OSError, TypeError):
             continue
-        worst = max(families, key=lambda k: families[k] or 0.0, default="")
-        df.loc[i, "worst_constraint"] = worst if worst and (families[worst] or 0) > 0 else ""
+        if not isinstance(families, dict):
+            continue
+        if pd.isna(row["worst_constraint"]):
+            worst = max(families, key=lambda k: families[k] or 0.0, default="")
+            df.loc[i, "worst_constraint"] = (
+                worst if worst and (families[worst] or 0) > 0 else "")
+        if pd.isna(row["feasible"]):
+            df.loc[i, "feasible"] = feasible(families)
     return df
 
 

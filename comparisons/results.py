@@ -19,6 +19,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from gaitbench.problems.evaluator import feasible
+
 from .errors import ResultsFileError
 
 COLUMNS: dict[str, str] = {
@@ -32,6 +34,7 @@ COLUMNS: dict[str, str] = {
     "N": "Int64",
     "status": "string",
     "success": "boolean",
+    "feasible": "boolean",
     "energy_J": "float64",
     "paper_energy_J": "float64",
     "mean_speed_kmh": "float64",
@@ -60,7 +63,17 @@ COLUMNS: dict[str, str] = {
 when it could not be read); method is the suite label, solver the registry name;
 peak_torque is the largest over the active joints (N m); worst_constraint is the
 evaluator's constraint family of max_violation ('' when every constraint is met); message is
-the first line of a failure's reason."""
+the first line of a failure's reason (cut at 300 characters, marked by '...'); feasible
+is the evaluator's verdict on the motion (every constraint family within
+``problems.evaluator.FEASIBILITY_TOL`` on the fine grid; empty without an evaluation),
+separate from success (the solver's own convergence test).
+
+Units: energy_J J; mean_speed_kmh km/h; single_support_pct %; cost, cost_penalized
+adimensional (eqs. 30-32); max_violation in the unit of worst_constraint's family (end_state
+rad or rad/s, joint_bounds rad, clearance m, torque_box fraction of Q_max, contact_A /
+contact_B N); dyn_consistency m; min_N_A, min_N_B N (heel and toe normal force, not the
+mesh size N); peak_torque N m; setup_s, solve_s, total_s s; iterations: the method's own
+(IPOPT, SCP or Newton iterations)."""
 
 CSV_NAME, PARQUET_NAME = "results.csv", "results.parquet"
 
@@ -127,6 +140,7 @@ def make_row(
         worst = max((ev.violations or {}).items(), key=lambda kv: _num(kv[1]),
                     default=("", 0.0))
         row["worst_constraint"] = worst[0] if _num(worst[1]) > 0 else ""
+        row["feasible"] = feasible(ev.violations or {})
         peaks = [abs(_num(v)) for v in (ev.peak_torque or ())]
         row["peak_torque"] = max(peaks) if peaks else math.nan
     elif "objective" in st:
@@ -134,8 +148,14 @@ def make_row(
     return row
 
 
+MESSAGE_CHARS = 300
+"""Longest message kept in a row (the full text is in the run's log)."""
+
+
 def _first(text: str | None) -> str:
-    return (text or "").strip().splitlines()[0][:300] if (text or "").strip() else ""
+    """The first line of ``text``, cut at MESSAGE_CHARS with '...' marking the cut."""
+    line = (text or "").strip().splitlines()[0] if (text or "").strip() else ""
+    return line if len(line) <= MESSAGE_CHARS else line[: MESSAGE_CHARS - 3] + "..."
 
 
 def frame(rows: list[dict[str, Any]]) -> pd.DataFrame:
@@ -218,11 +238,20 @@ def read_results(directory: str | Path) -> pd.DataFrame:
     return df
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def _atomic(path: Path, write) -> None:
+    """Write through a temporary file and ``os.replace``; the file gets the mode a plain
+    ``open`` would give it (mkstemp's is 0600)."""
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     os.close(fd)
     try:
         write(tmp)
+        os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

@@ -76,10 +76,13 @@ def bands(base: Scenario, lengths, durations, label: str, obstacle: float | None
 
 
 def solve_band(band: Band, stream: TextIO | None = None) -> list[dict]:
-    """One row per cell of the band: step_length, duration, band, success, status,
-    energy_J, max_violation, solve_s, warm_from, message."""
+    """One row per cell of the band: step_length, duration, band, success (the solver's
+    test), feasible (the evaluator's, ``problems.evaluator.FEASIBILITY_TOL``), status,
+    energy_J (J), max_violation (unit of worst_constraint's family), worst_constraint,
+    solve_s (s), warm_from, message."""
     from gaitbench.methods import solve
     from gaitbench.problems import Problem
+    from gaitbench.problems.evaluator import feasible
 
     label = parse_label(band.label)
     options = build_options(label)
@@ -93,16 +96,20 @@ def solve_band(band: Band, stream: TextIO | None = None) -> list[dict]:
             changes["obstacle_height"] = band.obstacle
         near = sorted(solved, key=lambda c: abs(c[0] - i) + abs(c[1] - j))
         warm = near[0] if near else None
-        row = dict(step_length=L, duration=T, band=band.index, success=False, status="error",
-                   energy_J=math.nan, max_violation=math.nan, solve_s=math.nan, warm_from="",
-                   message="")
+        row = dict(step_length=L, duration=T, band=band.index, success=False,
+                   feasible=None, status="error", energy_J=math.nan, max_violation=math.nan,
+                   worst_constraint="", solve_s=math.nan, warm_from="", message="")
         try:
             problem = Problem(dataclasses.replace(band.base, **changes))
             res = solve(problem, label.method, options, solved.get(warm))
             ev = res.evaluation
+            worst = max((ev.violations or {}).items(), key=lambda kv: kv[1],
+                        default=("", 0.0)) if ev else ("", 0.0)
             row.update(success=bool(res.success), status=res.status,
+                       feasible=feasible(ev.violations or {}) if ev else None,
                        energy_J=ev.energy_J if ev else math.nan,
                        max_violation=ev.max_violation if ev else math.nan,
+                       worst_constraint=worst[0] if worst[1] > 0 else "",
                        solve_s=res.stats.get("solve_s", math.nan),
                        warm_from="" if warm is None else
                        f"L{lengths[warm[0]]:.3f}_T{durations[warm[1]]:.3f}")
@@ -116,10 +123,19 @@ def solve_band(band: Band, stream: TextIO | None = None) -> list[dict]:
     return rows
 
 
+def verdict(success, feasible) -> str:
+    """'ok' (converged and feasible), 'infeasible' (converged, a constraint violated on the
+    fine grid beyond tolerance) or 'failed'."""
+    if not success:
+        return "failed"
+    return "ok" if feasible else "infeasible"
+
+
 def cell_line(row: dict) -> str:
     """One status line per cell."""
     return (f"L={row['step_length']:.3f} T={row['duration']:.3f} "
-            f"{'ok' if row['success'] else 'FAIL':<4} E={row['energy_J']:.2f} J {row['status']}")
+            f"{verdict(row['success'], row['feasible']):<10} E={row['energy_J']:.2f} J "
+            f"{row['status']}")
 
 
 def run_sweep(base, lengths, durations, label_text: str, obstacle: float | None,
@@ -148,7 +164,7 @@ def run_sweep(base, lengths, durations, label_text: str, obstacle: float | None,
     return df.sort_values(["step_length", "duration"], kind="stable").reset_index(drop=True)
 
 
-def _map(df: pd.DataFrame, column: str, title: str, cmap: str):
+def _map(df: pd.DataFrame, column: str, title: str, cmap: str, limits=(None, None)):
     from .figures import _plt
 
     plt = _plt()
@@ -157,12 +173,15 @@ def _map(df: pd.DataFrame, column: str, title: str, cmap: str):
             .set_index(["duration", "step_length"])[column].astype(float).unstack())
     values = grid.to_numpy(dtype=float)
     fig, ax = plt.subplots(figsize=(5, 4))
-    im = ax.imshow(values, origin="lower", aspect="auto", cmap=cmap, extent=None)
+    im = ax.imshow(values, origin="lower", aspect="auto", cmap=cmap, extent=None,
+                   vmin=limits[0], vmax=limits[1])
     for (i, j), v in np.ndenumerate(values):
         r, g, b, _ = im.cmap(im.norm(v)) if not np.isnan(v) else (1.0, 1.0, 1.0, 1.0)
         dark = 0.299 * r + 0.587 * g + 0.114 * b < 0.5
-        text = "failed" if np.isnan(v) or (column == "ok" and v == 0) else \
-            "ok" if column == "ok" else f"{v:.3g}"
+        if column == "ok":
+            text = {1.0: "ok", 0.5: "infeasible"}.get(v, "failed")
+        else:
+            text = "failed" if np.isnan(v) else f"{v:.3g}"
         ax.text(j, i, text, ha="center", va="center", fontsize=8, color="w" if dark else "k")
     ax.set_xticks(range(len(grid.columns)), [f"{v:.3f}" for v in grid.columns], rotation=45)
     ax.set_yticks(range(len(grid.index)), [f"{v:.3f}" for v in grid.index])
@@ -171,6 +190,18 @@ def _map(df: pd.DataFrame, column: str, title: str, cmap: str):
     ax.set_title(title)
     fig.colorbar(im, ax=ax)
     return fig
+
+
+def with_provenance(df: pd.DataFrame, scenario: str, label: str) -> pd.DataFrame:
+    """``df`` with the base scenario, the method label (with its overrides), the date and
+    ``environment()`` (cpu, versions, commit) as columns, so that a sweep.csv names what
+    produced it."""
+    import datetime as dt
+
+    from .environment import environment
+
+    return df.assign(scenario=scenario, method=label,
+                     date=dt.datetime.now().strftime("%Y-%m-%d %H:%M"), **environment())
 
 
 def sweep_command(args, stream: TextIO) -> int:
@@ -189,11 +220,15 @@ def sweep_command(args, stream: TextIO) -> int:
     out = output_dir(args.out, "--out")
     df = run_sweep(base, lengths, durations, args.method, args.obstacle, stream,
                    workers=args.jobs, executor=args.executor, scheduler=args.scheduler)
+    df = with_provenance(df, base.name, args.method)
     df.to_csv(out / "sweep.csv", index=False)
     energy = df.assign(energy_J=df["energy_J"].where(df["success"]))
-    save(_map(energy, "energy_J", f"{base.name}: energy E (J), solved cells", "viridis"),
-         out / "sweep_energy")
-    save(_map(df.assign(ok=df["success"].astype(float)), "ok", "success (1) / failure (0)",
-              "RdYlGn"), out / "sweep_success")
+    save(_map(energy, "energy_J", f"{base.name}, {args.method}: energy E (J), converged "
+              "cells", "viridis"), out / "sweep_energy")
+    ok = [{"ok": 1.0, "infeasible": 0.5}.get(verdict(s, f), 0.0)
+          for s, f in zip(df["success"], df["feasible"], strict=True)]
+    save(_map(df.assign(ok=ok), "ok", f"{base.name}, {args.method}:\nok (1) / converged "
+              "but infeasible (0.5) / failed (0)", "RdYlGn", (0.0, 1.0)),
+         out / "sweep_success")
     print(f"wrote {out}/sweep.csv, sweep_energy.png/pdf, sweep_success.png/pdf", file=stream)
     return 0 if df["success"].all() else 1

@@ -3,7 +3,15 @@
 Suite summaries follow qpbenchmark: a shifted geometric mean per method,
 sgm(x; s) = (prod (x_i + s))^(1/n) - s, divided by the best method's, so the best is 1.0.
 A failed run counts as the largest value any method reached on that metric in the suite
-(qpbenchmark counts the time limit), so failing is never cheaper than succeeding.
+(qpbenchmark counts the time limit), so failing is never cheaper than succeeding; a method
+with no successful run gets no ratio at all (it would otherwise tie with the method that
+set the largest value).
+
+Two verdicts are kept apart everywhere: ``success`` (the solver's own convergence test) and
+``feasible`` (the common evaluator's: every constraint within
+``problems.evaluator.FEASIBILITY_TOL`` on the fine grid). A method that converges on the
+paper's penalised problem can be infeasible (its foot pulls on the ground), and a coarse
+mesh can converge on its nodes and violate a constraint between them.
 """
 
 from __future__ import annotations
@@ -26,63 +34,83 @@ def shifted_geometric_mean(values, shift: float) -> float:
 def reproduction_table(df: pd.DataFrame, scenario: str) -> pd.DataFrame:
     """The paper's published values beside ours per method for one scenario.
 
-    Rows: 'paper', then each method. Columns: success, energy_J, dE_pct (relative
-    difference to the paper's energy, %), mean_speed_kmh, single_support_pct,
-    max_violation with worst_constraint (its constraint family), total_s (wall time of the
-    run, s).
+    Rows: 'paper', then each method. Columns: success (solver converged), feasible
+    (evaluator's verdict), energy_J (J; a failed run's is that of its last iterate),
+    dE_pct (relative difference to the paper's energy, %; successful runs only),
+    mean_speed_kmh, single_support_pct, max_violation with worst_constraint (its
+    constraint family, whose unit max_violation has), total_s (wall time of the run, s),
+    status (the solver's status where it did not succeed).
     """
     rows = df[df["scenario"] == scenario]
     if rows.empty:
         return pd.DataFrame()
     first = rows.iloc[0]
     paper_E = float(first["paper_energy_J"])
-    out = [{"method": "paper", "success": pd.NA, "energy_J": paper_E, "dE_pct": np.nan,
-            "mean_speed_kmh": float(first["paper_mean_speed_kmh"]),
+    out = [{"method": "paper", "success": pd.NA, "feasible": pd.NA, "energy_J": paper_E,
+            "dE_pct": np.nan, "mean_speed_kmh": float(first["paper_mean_speed_kmh"]),
             "single_support_pct": float(first["paper_single_support_pct"]),
-            "max_violation": np.nan, "worst_constraint": "", "total_s": np.nan}]
+            "max_violation": np.nan, "worst_constraint": "", "total_s": np.nan,
+            "status": ""}]
     for _, r in rows.iterrows():
         E = float(r["energy_J"])
-        out.append({"method": r["method"], "success": bool(r["success"]), "energy_J": E,
-                    "dE_pct": 100.0 * (E - paper_E) / paper_E,
+        ok = bool(r["success"]) if not pd.isna(r["success"]) else False
+        out.append({"method": r["method"], "success": ok,
+                    "feasible": pd.NA if pd.isna(r["feasible"]) else bool(r["feasible"]),
+                    "energy_J": E,
+                    "dE_pct": 100.0 * (E - paper_E) / paper_E if ok else np.nan,
                     "mean_speed_kmh": float(r["mean_speed_kmh"]),
                     "single_support_pct": float(r["single_support_pct"]),
                     "max_violation": float(r["max_violation"]),
                     "worst_constraint": "" if pd.isna(r["worst_constraint"])
                     else str(r["worst_constraint"]),
-                    "total_s": float(r["total_s"])})
+                    "total_s": float(r["total_s"]),
+                    "status": "" if ok or pd.isna(r["status"]) else str(r["status"])})
     table = pd.DataFrame(out).set_index("method")
     table["success"] = table["success"].astype("boolean")
+    table["feasible"] = table["feasible"].astype("boolean")
     return table
 
 
-def method_comparison(df: pd.DataFrame) -> pd.DataFrame:
-    """Per method: runs, success_pct, energy, max_violation, dyn_consistency, setup_s,
-    solve_s, iterations.
+RATIO_NAMES = {"setup_s": "setup_ratio", "solve_s": "solve_ratio",
+               "iterations": "iterations_ratio"}
+"""Column of ``method_comparison`` for each shifted-geometric-mean metric: a ratio to the
+best method, not seconds or iterations."""
 
-    energy is the geometric mean over ``common_solved`` (the scenarios solved by every
-    method that solved any), normalised to the best method (NaN for a method that solved
-    none); setup_s, solve_s and iterations are shifted geometric means over every
-    scenario (failures at the suite's largest value), normalised to the best;
-    max_violation and dyn_consistency are the largest over the method's successful runs.
+
+def method_comparison(df: pd.DataFrame) -> pd.DataFrame:
+    """Per method: runs, success_pct, feasible_pct, energy_ratio, max_violation,
+    dyn_consistency, setup_ratio, solve_ratio, iterations_ratio.
+
+    success_pct: runs whose solver converged; feasible_pct: successful runs the evaluator
+    also finds feasible, as a share of all runs. energy_ratio is the geometric mean over
+    ``common_solved`` (the scenarios solved by every method that solved any), divided by
+    the best method's (NaN for a method that solved none). setup_ratio, solve_ratio and
+    iterations_ratio are shifted geometric means over every scenario (``SHIFTS``; failures
+    at the suite's largest value) divided by the best method's (NaN for a method with no
+    successful run). max_violation (mixed units: each run's worst family) and
+    dyn_consistency (m) are the largest over the method's successful runs, not means.
     """
     methods = list(dict.fromkeys(df["method"]))
     ok = df["success"].fillna(False).astype(bool)
+    good = ok & df["feasible"].fillna(False).astype(bool)
     table = pd.DataFrame(index=pd.Index(methods, name="method"))
     table["runs"] = [int((df["method"] == m).sum()) for m in methods]
     table["success_pct"] = [100.0 * ok[df["method"] == m].mean() for m in methods]
+    table["feasible_pct"] = [100.0 * good[df["method"] == m].mean() for m in methods]
 
     common = common_solved(df)
     energy = pd.Series({m: shifted_geometric_mean(common[m], 0.0)
                         if len(common) and m in common else np.nan for m in methods})
-    table["energy"] = energy / energy.min()
+    table["energy_ratio"] = energy / energy.min()
     for col in ("max_violation", "dyn_consistency"):
         table[col] = [df.loc[ok & (df["method"] == m), col].max() for m in methods]
+    solved_any = {m: bool(ok[df["method"] == m].any()) for m in methods}
     for col, shift in SHIFTS.items():
         worst = df[col].astype(float).max()
         vals = df[col].astype(float).where(ok, worst)
         sgm = pd.Series({m: shifted_geometric_mean(vals[df["method"] == m], shift)
-                         for m in methods})
-        table[col] = sgm / sgm.min()
+                         if solved_any[m] else np.nan for m in methods})
+        table[RATIO_NAMES[col]] = sgm / sgm.min()
     return table
 
 
@@ -94,6 +122,20 @@ def common_solved(df: pd.DataFrame) -> pd.DataFrame:
                                 aggfunc="first")
     methods = [m for m in dict.fromkeys(df["method"]) if m in solved.columns]
     return solved.reindex(columns=methods).dropna()
+
+
+def feasibility_overview(df: pd.DataFrame) -> pd.DataFrame:
+    """Per scenario (rows) and method (columns): the evaluator's feasibility verdict on
+    the runs that succeeded (NA where the run failed or has no verdict), to read beside
+    ``energy_overview``."""
+    scenarios = list(dict.fromkeys(df["scenario"]))
+    methods = list(dict.fromkeys(df["method"]))
+    ok = df["success"].fillna(False).astype(bool)
+    table = pd.DataFrame(index=pd.Index(scenarios, name="scenario"))
+    for m in methods:
+        vals = df[ok & (df["method"] == m)].set_index("scenario")["feasible"]
+        table[m] = pd.array([vals.get(s, pd.NA) for s in scenarios], dtype="boolean")
+    return table
 
 
 def energy_overview(df: pd.DataFrame) -> pd.DataFrame:

@@ -24,6 +24,7 @@ import casadi as ca
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from .biped import BIP, GRAVITY
 from .problem import Problem
 from .result import Evaluation, Solution
 
@@ -34,6 +35,38 @@ RESIM_TOL = 1e-10
 
 VIOLATION_FAMILIES = ("end_state", "joint_bounds", "clearance", "torque_box", "contact_A",
                       "contact_B")
+
+_WEIGHT_N = BIP.total_mass * GRAVITY
+
+FEASIBILITY_TOL: dict[str, float] = {
+    "end_state": 1e-6,
+    "joint_bounds": 1e-3,
+    "clearance": 1e-3,
+    "torque_box": 1e-3,
+    "contact_A": 0.01 * _WEIGHT_N,
+    "contact_B": 0.01 * _WEIGHT_N,
+}
+"""Largest fine-grid violation per family with which a motion still counts as feasible
+(``feasible``), in each family's unit: end conditions 1e-6 rad and rad/s (every method
+imposes them exactly); joint bounds 1e-3 rad (0.06 deg); clearance and obstacle 1 mm;
+torque box 0.1 % of Q_max; contact 1 % of BIP's weight (87.2 kg x 9.81 = 855 N, so
+8.6 N), the size of normal-force error that the rigid-contact, no-friction-limit model of
+eq. (27) cannot claim to resolve. Fixed once for every scenario and method, not chosen per
+result; a solver's own convergence test (``SolveResult.success``) is a separate verdict."""
+
+
+def feasible(violations: dict[str, float]) -> bool:
+    """Whether every family of ``violations`` (``Evaluation.violations``) is within
+    ``FEASIBILITY_TOL``; a missing or non-finite value is not feasible."""
+    for family, tol in FEASIBILITY_TOL.items():
+        v = violations.get(family, math.nan)
+        try:
+            v = float(v)
+        except (TypeError, ValueError):
+            return False
+        if not v <= tol:
+            return False
+    return True
 
 
 class _Batch:

@@ -68,6 +68,11 @@ def test_bench_table_and_exponent(stand_in, tmp_path, capsys):
     assert fits.loc["cold", "exponent_per_iteration"] == pytest.approx(0.5)
     assert df["ms_per_iteration"].iloc[0] == pytest.approx(10 * 10**0.5)  # N = 10
     assert (out / "bench.png").exists() and (out / "bench.pdf").exists()
+    # the tables name what produced them
+    for table in (df, fits):
+        assert set(table["scenario"]) == {"table1"} and set(table["formulation"]) == {"hard"}
+        assert {"date", "cpu", "versions", "commit"} <= set(table.columns)
+    assert fits.loc["cold", "points"] == 3 and fits.loc["warm", "points"] == 2
 
 
 def test_sweep_warm_starts_from_neighbours_and_maps_failures(stand_in, tmp_path, capsys):
@@ -84,6 +89,11 @@ def test_sweep_warm_starts_from_neighbours_and_maps_failures(stand_in, tmp_path,
     assert sorted(short["warm_from"].fillna("")) == ["", "L0.500_T0.320"]
     for name in ("sweep_energy", "sweep_success"):
         assert (out / f"{name}.png").exists() and (out / f"{name}.pdf").exists()
+    # the evaluator's verdict beside the solver's, and what produced the table
+    assert {"feasible", "worst_constraint", "date", "cpu", "versions", "commit"} <= set(
+        df.columns)
+    assert set(df["scenario"]) == {"table1"} and set(df["method"]) == {"stand-in"}
+    assert long["feasible"].isna().all()  # no motion, no verdict
 
 
 def test_bad_grid_is_a_usage_error(capsys):
@@ -140,3 +150,11 @@ def test_a_column_of_failed_cells_stays_on_the_energy_map():
     ax = _map(df, "energy_J", "E", "viridis").axes[0]
     assert ax.images[0].get_array().shape == (2, 2)  # rows: durations, columns: lengths
     assert [t.get_text() for t in ax.texts] == ["1", "failed", "2", "failed"]
+
+
+def test_sweep_verdict_keeps_converged_and_feasible_apart():
+    from gaitbench.comparisons.sweep import verdict
+
+    assert verdict(True, True) == "ok"
+    assert verdict(True, False) == "infeasible"
+    assert verdict(False, True) == verdict(False, None) == "failed"

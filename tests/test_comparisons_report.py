@@ -18,9 +18,10 @@ from gaitbench.comparisons.tables import energy_overview, method_comparison, rep
 from gaitbench.problems import get_scenario
 
 
-def _row(scenario, method, success, E, setup, solve, it, viol, dyn, paper_E):
+def _row(scenario, method, success, E, setup, solve, it, viol, dyn, paper_E, feasible=None):
     return dict(run_id=f"{scenario}__{method}", scenario=scenario, method=method,
                 solver="fake", status="converged" if success else "failed", success=success,
+                feasible=success if feasible is None else feasible,
                 energy_J=E, paper_energy_J=paper_E, paper_mean_speed_kmh=4.0,
                 paper_single_support_pct=75.0, mean_speed_kmh=4.1, single_support_pct=70.0,
                 setup_s=setup, solve_s=solve, total_s=setup + solve, iterations=it,
@@ -50,16 +51,19 @@ def test_method_comparison_is_shifted_geometric_means_normalised_to_the_best(res
     t = method_comparison(results)
     assert t.loc["A", "success_pct"] == 100.0 and t.loc["B", "success_pct"] == 50.0
     # energy over the scenarios both solved (table1 only): 72 vs 71
-    assert t.loc["B", "energy"] == 1.0 and t.loc["A", "energy"] == pytest.approx(72 / 71)
+    assert t.loc["A", "feasible_pct"] == 100.0 and t.loc["B", "feasible_pct"] == 50.0
+    assert t.loc["B", "energy_ratio"] == 1.0
+    assert t.loc["A", "energy_ratio"] == pytest.approx(72 / 71)
     # failures count as the suite's largest value: solve 3.0 s, setup 1.0 s, 100 iterations
     sgm_a = math.sqrt((1.0 + 0.1) * (3.0 + 0.1)) - 0.1
     sgm_b = math.sqrt((2.0 + 0.1) * (3.0 + 0.1)) - 0.1
-    assert t.loc["A", "solve_s"] == 1.0 and t.loc["B", "solve_s"] == pytest.approx(sgm_b / sgm_a)
+    assert t.loc["A", "solve_ratio"] == 1.0
+    assert t.loc["B", "solve_ratio"] == pytest.approx(sgm_b / sgm_a)
     setup_b = math.sqrt((0.5 + 0.1) * (1.0 + 0.1)) - 0.1
-    assert t.loc["A", "setup_s"] == pytest.approx(1.0 / setup_b)
+    assert t.loc["A", "setup_ratio"] == pytest.approx(1.0 / setup_b)
     it_a = math.sqrt((10 + 10) * (30 + 10)) - 10
     it_b = math.sqrt((20 + 10) * (100 + 10)) - 10
-    assert t.loc["B", "iterations"] == pytest.approx(it_b / it_a)
+    assert t.loc["B", "iterations_ratio"] == pytest.approx(it_b / it_a)
     # violations and consistency only over successful runs
     assert t.loc["B", "max_violation"] == 5e-6 and t.loc["A", "dyn_consistency"] == 2e-4
 
@@ -68,10 +72,13 @@ def test_markdown_report_rows(results, tmp_path, capsys):
     write_results(tmp_path, results)
     assert main(["report", str(tmp_path)]) == 0
     text = capsys.readouterr().out
-    assert "| A | 2 | 100 | 1.014 | 2.0e-07 | 2.0e-04 | 1.404 | 1.000 | 1.000 |" in text
-    assert "| B | 2 | 50 | 1.000 | 5.0e-06 | 3.0e-04 | 1.000 | 1.404 | 2.595 |" in text
-    assert "| A | yes | 72.0 | +2.0 | 4.10 | 70 | 1.0e-07 |" in text
-    assert "| paper |  | 70.6 |  | 4.00 | 75 |  |" in text
+    assert "| A | 2 | 100 | 100 | 1.014 | 2.0e-07 | 2.0e-04 | 1.404 | 1.000 | 1.000 |" in text
+    assert "| B | 2 | 50 | 50 | 1.000 | 5.0e-06 | 3.0e-04 | 1.000 | 1.404 | 2.595 |" in text
+    assert "| A | yes | yes | 72.0 | +2.0 | 4.10 | 70 | 1.0e-07 |" in text
+    assert "| paper |  |  | 70.6 |  | 4.00 | 75 |  |" in text
+    # a failed run: no dE against the paper, its status shown
+    assert "| B | no | no | 150.0 |  | 4.10 | 70 | 1.0e+00 |  | 3.0 | failed |" in text
+    assert "| table2 | yes |  |" in text  # the feasibility table: B failed there
     assert "| cpu | TestCPU x2 |" in text and "| commit | abc1234 |" in text
 
 
@@ -79,11 +86,11 @@ def test_latex_is_booktabs_with_the_best_value_bold(results, tmp_path, capsys):
     write_results(tmp_path, results)
     assert main(["report", str(tmp_path), "--format", "latex"]) == 0
     text = capsys.readouterr().out
-    # environment, energies, 2 scenarios, methods
-    assert text.count(r"\toprule") == text.count(r"\bottomrule") == 5
-    assert (r"A & 2 & \textbf{100} & 1.014 & \textbf{2.0e-07} & \textbf{2.0e-04} & 1.404 & "
-            r"\textbf{1.000} & \textbf{1.000} \\") in text
-    assert r"B & yes & 71.0 & \textbf{+0.6}" in text
+    # environment, energies, feasibility, 2 scenarios, methods, columns
+    assert text.count(r"\toprule") == text.count(r"\bottomrule") == 7
+    assert (r"A & 2 & \textbf{100} & \textbf{100} & 1.014 & \textbf{2.0e-07} & "
+            r"\textbf{2.0e-04} & 1.404 & \textbf{1.000} & \textbf{1.000} \\") in text
+    assert r"B & yes & yes & 71.0 & \textbf{+0.6}" in text
 
 
 def test_csv_tables_are_the_same_dataframes(results, tmp_path):
@@ -108,8 +115,13 @@ def test_a_method_that_fails_everywhere_does_not_empty_the_energy_comparison(res
     crash = _row("table1", "C", False, float("nan"), 0.1, 0.1, 1, float("nan"),
                  float("nan"), 70.6)
     t = method_comparison(frame([*results.to_dict("records"), crash]))
-    assert math.isnan(t.loc["C", "energy"]) and t.loc["C", "success_pct"] == 0.0
-    assert t.loc["B", "energy"] == 1.0 and t.loc["A", "energy"] == pytest.approx(72 / 71)
+    assert math.isnan(t.loc["C", "energy_ratio"]) and t.loc["C", "success_pct"] == 0.0
+    assert t.loc["B", "energy_ratio"] == 1.0
+    assert t.loc["A", "energy_ratio"] == pytest.approx(72 / 71)
+    # C's fast failures (0.1 s) would count as the suite's largest value and could tie
+    # with the best; a method with no successful run gets no ratio
+    assert all(math.isnan(t.loc["C", c])
+               for c in ("setup_ratio", "solve_ratio", "iterations_ratio"))
 
 
 def test_energy_overview_is_the_paper_beside_each_successful_run(results):
@@ -124,3 +136,54 @@ def test_reproduction_titles_carry_the_papers_table_and_data(results):
     sc = get_scenario("table2")
     assert titles["reproduction_table2"].startswith("Reproduction: table2: paper Table II")
     assert f"L = {sc.step_length:g} m, T = {sc.duration:g} s" in titles["reproduction_table2"]
+
+
+def test_a_failed_run_is_never_bold_as_best(results, tmp_path, capsys):
+    """C fails table1 with the energy closest to the paper's (dE 0) and the smallest
+    violation: in LaTeX the best values are picked among the runs that converged."""
+    close = _row("table1", "C", False, 70.6, 0.1, 0.1, 1, 1e-12, 1e-9, 70.6)
+    write_results(tmp_path, frame([*results.to_dict("records"), close]))
+    assert main(["report", str(tmp_path), "--format", "latex"]) == 0
+    text = capsys.readouterr().out
+    row = next(line for line in text.splitlines() if line.startswith("C & no"))
+    assert r"\textbf" not in row
+    assert r"B & yes & yes & 71.0 & \textbf{+0.6}" in text
+
+
+def test_the_feasible_column_is_filled_from_the_log_of_an_older_table(tmp_path, monkeypatch):
+    """A results.csv written before the column existed gets feasible from the run's
+    logged evaluation (the same rule as a new row: FEASIBILITY_TOL)."""
+    from gaitbench.comparisons.report import fill_from_logs
+    from gaitbench.problems.evaluator import FEASIBILITY_TOL, feasible
+
+    ok = {k: 0.5 * v for k, v in FEASIBILITY_TOL.items()}
+    assert feasible(ok) and not feasible({**ok, "contact_B": 2 * FEASIBILITY_TOL["contact_B"]})
+    assert not feasible({k: v for k, v in ok.items() if k != "clearance"})  # missing family
+    assert not feasible({**ok, "torque_box": float("nan")})
+
+    class FakeLog:
+        metadata = {"evaluation": {"violations": {**ok, "contact_A": 20.0}}}
+
+    monkeypatch.setattr("gaitbench.logs.read", lambda path: FakeLog())
+    df = frame([dict(_row("table1", "A", True, 72.0, 1, 1, 1, 20.0, 0, 70.6),
+                     feasible=None, worst_constraint=None, log="a.mcap")])
+    assert pd.isna(df.loc[0, "feasible"])
+    filled = fill_from_logs(df, tmp_path)
+    assert pd.notna(filled.loc[0, "feasible"]) and not filled.loc[0, "feasible"]
+    assert filled.loc[0, "worst_constraint"] == "contact_A"
+
+
+def test_results_file_mode_follows_the_umask_and_long_messages_are_marked_cut(tmp_path):
+    import os
+
+    from gaitbench.comparisons.results import MESSAGE_CHARS, _first
+
+    old = os.umask(0o022)
+    try:
+        path = write_results(tmp_path, frame([]))
+    finally:
+        os.umask(old)
+    assert path.stat().st_mode & 0o777 == 0o644  # mkstemp alone gives 0600
+    text = "x" * 400 + "\nsecond line"
+    assert _first(text) == "x" * (MESSAGE_CHARS - 3) + "..."
+    assert _first("short\nsecond") == "short"
