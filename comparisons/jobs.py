@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import time
 import traceback
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -123,6 +123,15 @@ def _read_back(path: Path, problem):
         return None
 
 
+def guess_source(label: str, guess, sources: dict[str, str]) -> str:
+    """Where a run's guess came from, for its row and log: the guess label and whether its
+    result was solved in this job or read back from a log (whose time is then not in
+    this run's), or that there was none (a cold start)."""
+    if guess is None:
+        return f"{label}: no motion (cold start)"
+    return f"{label}: {sources.get(label, 'solved in this job, before this run')}"
+
+
 def run_job(job: Job) -> list[dict[str, Any]]:
     """Run a job's labels in order; return one results row per recorded label.
 
@@ -142,8 +151,10 @@ def run_job(job: Job) -> list[dict[str, Any]]:
                 for lab in job.labels if lab.label in job.record]
     paper, digest = problem.scenario.paper, problem.scenario.digest()
     results: dict[str, Any] = {}
+    sources: dict[str, str] = {}
     for label, path in job.guess_logs:
         results[label] = _read_back(Path(job.out) / path, problem)
+        sources[label] = f"read back from {path}"
     rows = []
     for lab in job.labels:
         guess = results.get(lab.guess_from) if lab.guess_from else None
@@ -155,6 +166,9 @@ def run_job(job: Job) -> list[dict[str, Any]]:
         except Exception as exc:
             result = None
             msg = f"{type(exc).__name__}: {exc} | {traceback.format_exc(limit=2)!r}"
+        if result is not None and lab.guess_from:
+            result = replace(result, stats={
+                **result.stats, "guess_from": guess_source(lab.guess_from, guess, sources)})
         results[lab.label] = result
         if lab.label not in job.record:
             continue

@@ -54,6 +54,7 @@ COLUMNS: dict[str, str] = {
     "total_s": "float64",
     "iterations": "Int64",
     "log": "string",
+    "guess_from": "string",
     "message": "string",
     "cpu": "string",
     "versions": "string",
@@ -63,7 +64,9 @@ COLUMNS: dict[str, str] = {
 when it could not be read); method is the suite label, solver the registry name;
 peak_torque is the largest over the active joints (N m); worst_constraint is the
 evaluator's constraint family of max_violation ('' when every constraint is met); message is
-the first line of a failure's reason (cut at 300 characters, marked by '...'); feasible
+the first line of a failure's reason (cut at 300 characters, marked by '...');
+guess_from names the run whose result was this run's guess and whether it was solved in
+the same job or read back from its log (its time is not in this row's); feasible
 is the evaluator's verdict on the motion (every constraint family within
 ``problems.evaluator.FEASIBILITY_TOL`` on the fine grid; empty without an evaluation),
 separate from success (the solver's own convergence test).
@@ -122,6 +125,7 @@ def make_row(
     opts = result.options or {}
     row.update(
         status=result.status, success=bool(result.success), message=_first(result.message),
+        guess_from=str((result.stats or {}).get("guess_from", "")),
         formulation=str(opts.get("formulation", row["formulation"]) or ""),
         scheme=str(opts.get("scheme", row["scheme"]) or ""),
         N=opts.get("N", row["N"]),

@@ -199,6 +199,12 @@ def test_the_chained_method_gets_its_guess_from_its_label_first(fake, tmp_path, 
     assert CALLS == [("table1", "fake-guess", None), ("table1", "fake-guess", "table1")]
     assert sorted(read_results(out)["run_id"]) == ["table1__fake", "table1__fake-chained"]
     assert "takes its guess from 'fake'; added" in capsys.readouterr().err
+    rows = read_results(out).set_index("run_id")
+    assert rows.loc["table1__fake-chained", "guess_from"] == (
+        "fake: solved in this job, before this run")
+    assert pd.isna(rows.loc["table1__fake", "guess_from"])  # takes no guess
+    log = read(out / rows.loc["table1__fake-chained", "log"])
+    assert log.metadata["stats"]["guess_from"] == rows.loc["table1__fake-chained", "guess_from"]
 
 
 def test_a_finished_guess_run_is_read_back_from_its_log_not_solved_again(fake, tmp_path):
@@ -211,6 +217,8 @@ def test_a_finished_guess_run_is_read_back_from_its_log_not_solved_again(fake, t
     assert CALLS == [("table1", "fake-guess", "table1")]  # only fake-chained was solved
     (guess,) = GUESSES
     assert "read back from table1__fake.mcap" in guess.message
+    row = read_results(out).set_index("run_id").loc["table1__fake-chained"]
+    assert row["guess_from"] == "fake: read back from logs/table1__fake.mcap"
     # the guess is the logged motion: x = (q_a, p_a), Q = tau_a of the logged topics
     active = list(paper_problem("table1").model.active)
     state, torque = log.topics["/biped/state"], log.topics["/biped/torque"]
