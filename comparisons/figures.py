@@ -155,12 +155,21 @@ def stick_diagram(logs: dict[str, Run], scenario: str):
     return fig
 
 
+MARKERS = ("o", "s", "^", "v", "D", "x", "P", "*")
+"""One marker per method in the overlays, placed at staggered times: curves that coincide
+(collocation-paper and pmp agree to ~1e-5) still show every method."""
+
+
 def _overlay(logs: dict[str, Run], topic: str, panels: list[tuple[str, str]],
-             ylabel: str, title: str, zero: bool = False):
+             ylabel: str, title: str, zero: bool = False,
+             limits: dict[str, float] | None = None):
     """One panel per (column, panel title), every method overlaid.
 
     The y range follows the successful runs when there are any (a diverged failed run
-    would flatten them); failed runs are dashed and may leave the axes.
+    would flatten them) and the bounds +-limits[column] (drawn grey dashed); failed runs
+    are dashed, and a panel says so when one leaves its axes. Lines are drawn from thick
+    (first method) to thin, each with its own ``MARKERS`` at staggered times, so that
+    methods whose curves coincide (collocation-paper and pmp) stay visible.
     """
     plt = _plt()
     frames = {m: (run, run.log.topics.get(topic)) for m, run in logs.items()}
@@ -172,22 +181,34 @@ def _overlay(logs: dict[str, Run], topic: str, panels: list[tuple[str, str]],
     legend_in = 0.3 + 0.22 * (-(-len(frames) // 3))  # the legend's height below the panels
     height = 2.8 * rows + 0.5 + legend_in
     fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, height), squeeze=False)
+    n_lines = len(frames)
     for ax, (name, panel) in zip(axes.flat, panels, strict=False):
-        good = []
-        for method, (run, f) in frames.items():
+        good, bad = [], []
+        for k, (method, (run, f)) in enumerate(frames.items()):
             if name in f:
-                ax.plot(f["t"], f[name], label=_legend(method, run), lw=1.2,
+                lw = 1.0 + 1.6 * (n_lines - 1 - k) / max(n_lines - 1, 1)
+                every = max(len(f) // 8, 1)
+                ax.plot(f["t"], f[name], label=_legend(method, run), lw=lw,
                         color=f"C{list(logs).index(method) % 10}",
-                        **run.style)
-                if run.success:
-                    good.append(f[name].to_numpy(dtype=float))
-        if good and len(good) < len(frames):
+                        marker=MARKERS[k % len(MARKERS)], ms=4,
+                        markevery=(k * every // max(n_lines, 1), every), **run.style)
+                (good if run.success else bad).append(f[name].to_numpy(dtype=float))
+        bound = (limits or {}).get(name)
+        if bound is not None:
+            for sign in (1.0, -1.0):
+                ax.axhline(sign * bound, color="0.5", lw=0.8, ls="--")
+        if good and (bad or bound is not None):
             lo = min(np.nanmin(g) for g in good)
             hi = max(np.nanmax(g) for g in good)
             if zero:
                 lo, hi = min(lo, 0.0), max(hi, 0.0)
+            if bound is not None:
+                lo, hi = min(lo, -bound), max(hi, bound)
             pad = 0.1 * (hi - lo) or 1.0
             ax.set_ylim(lo - pad, hi + pad)
+            if any(np.nanmin(b) < lo - pad or np.nanmax(b) > hi + pad for b in bad):
+                ax.text(0.02, 0.97, "a failed run leaves the axes", transform=ax.transAxes,
+                        ha="left", va="top", fontsize=7, color="C3")
         if zero:
             ax.axhline(0.0, color="k", lw=0.6, ls=":")
         ax.set_title(panel, fontsize=9)
@@ -214,6 +235,16 @@ def torque_panels(logs: dict[str, Run]) -> list[tuple[str, str]]:
     active = _active(logs)
     return [(f"tau_{j}", f"Q{j} (joint {j})" if j in active
              else f"joint {j}: locked, holding torque") for j in range(1, 7)]
+
+
+def torque_limits(logs: dict[str, Run]) -> dict[str, float]:
+    """tau_j column -> Q_j^max (N m) of the active joints, from the first log's scenario
+    record (none when it has no torque_max)."""
+    run = next(iter(logs.values()))
+    qmax = run.log.metadata.get("scenario", {}).get("torque_max")
+    if not isinstance(qmax, list | tuple) or len(qmax) != 6:
+        return {}
+    return {f"tau_{j}": float(qmax[j - 1]) for j in _active(logs)}
 
 
 def costate_panels(logs: dict[str, Run]) -> list[tuple[str, str]]:
@@ -262,7 +293,8 @@ def plot_command(directory: str, out: str | None, stream: TextIO) -> int:
         figs = {
             "stick": stick_diagram(logs, scenario),
             "torques": _overlay(logs, "/biped/torque", torque_panels(logs), "torque (N m)",
-                                f"{scenario}: joint torques against time"),
+                                f"{scenario}: joint torques against time (grey dashed: "
+                                "+-Q_max)", limits=torque_limits(logs)),
             "contact": _overlay(logs, "/biped/contact",
                                 [("N_A", "N_A: heel A of the stance foot"),
                                  ("N_B", "N_B: toe B of the stance foot")],
