@@ -111,7 +111,11 @@ def obstacle_curve(run: Run) -> tuple[np.ndarray, np.ndarray] | None:
 
 def stick_diagram(logs: dict[str, Run], scenario: str):
     """Postures of the step per method, from /biped/state and the model's points; the
-    stance foot (heel A, toe B on the ground) and the obstacle curve (eq. 24) are drawn."""
+    stance foot (heel A, toe B on the ground) and the obstacle curve (eq. 24) are drawn.
+    The trunk is a segment from the hip through its centre of mass G2 to twice that
+    distance (the same as the Foxglove scene); a converged run that the evaluator finds
+    infeasible says so in its title with its worst constraint family."""
+    from gaitbench.problems.evaluator import feasible
     from gaitbench.problems.model import full_model
 
     plt = _plt()
@@ -133,7 +137,8 @@ def stick_diagram(logs: dict[str, Run], scenario: str):
             color = plt.cm.viridis(k / max(STICK_FRAMES - 1, 1))
             ax.plot(O[0, :3], O[1, :3], "-", color=color, lw=1.5)
             ax.plot(O[0, 3:], O[1, 3:], "-", color=color, lw=1.5)
-            ax.plot([O[0, 2], G[0, 2]], [O[1, 2], G[1, 2]], "-", color=color, lw=2.5)
+            top = O[:, 2] + 2.0 * (G[:, 2] - O[:, 2])  # as logs/scene.py draws it
+            ax.plot([O[0, 2], top[0]], [O[1, 2], top[1]], "-", color=color, lw=2.5)
             ax.plot([O[0, 5], C[0, 0], D[0, 0], O[0, 5]], [O[1, 5], C[1, 0], D[1, 0], O[1, 5]],
                     "-", color=color, lw=1)
         ax.axhline(0.0, color="k", lw=0.8)
@@ -144,6 +149,10 @@ def stick_diagram(logs: dict[str, Run], scenario: str):
         ev = run.log.metadata.get("evaluation", {})
         energy = ev.get("energy_J")
         tail = f"E = {energy:.1f} J" if isinstance(energy, float) else ""
+        families = ev.get("violations")
+        if run.success and isinstance(families, dict) and not feasible(families):
+            worst = max(families, key=lambda k: families[k] or 0.0)
+            tail += f", infeasible ({worst} {families[worst]:.2g})"
         if not run.success:
             tail = f"FAILED: {run.status}" + (f", {tail}" if tail else "")
         ax.set_title(f"{method}\n{tail}", fontsize=9, color="k" if run.success else "C3")
