@@ -66,6 +66,23 @@ def _fmt(v: Any) -> str:
     return str(v)
 
 
+def feasibility(log: RunLog) -> str:
+    """The evaluator's verdict on the logged motion (``problems.evaluator.feasible``:
+    every constraint family within FEASIBILITY_TOL), apart from the solver's status:
+    'feasible', 'infeasible: <family> <value> > <tolerance>' for each family over, or
+    'no evaluation'."""
+    from gaitbench.problems.evaluator import FEASIBILITY_TOL, feasible
+
+    families = log.metadata.get("evaluation", {}).get("violations")
+    if not isinstance(families, dict) or not families:
+        return "no evaluation"
+    if feasible(families):
+        return "feasible"
+    over = [f"{k} {_fmt(families.get(k))} > {tol:.3g}" for k, tol in FEASIBILITY_TOL.items()
+            if not (isinstance(families.get(k), int | float) and families[k] <= tol)]
+    return "infeasible: " + ", ".join(over)
+
+
 def _iterations(log: RunLog) -> str:
     """The ``iterations`` stat, with the number of /solver/iteration messages when they
     differ: a method may count iterations it does not log, e.g. those of the first ('paper')
@@ -95,6 +112,7 @@ def summary(log: RunLog) -> str:
     row("method", f"{_fmt(run.get('method'))}" + (f"  ({details})" if details else ""))
     ok = "success" if run.get("success") else "FAILED"
     row("status", f"{_fmt(run.get('status'))}  [{ok}]")
+    row("feasible", feasibility(log))
     if run.get("message"):
         row("message", str(run["message"]).strip().replace("\n", "\n" + " " * 13))
     row("energy", f"{_fmt(run.get('energy_J'))} J   cost J = {_fmt(run.get('cost'))}   "
@@ -238,7 +256,8 @@ def plot(log: RunLog, path: Path | None = None) -> Path | None:
         ax.legend(fontsize="small", ncol=3)
     axes[2].set_xlabel("t (s)")
     run = log.run
-    fig.suptitle(f"{run.get('scenario')} / {run.get('method')}: {run.get('status')}")
+    fig.suptitle(f"{run.get('scenario')} / {run.get('method')}: {run.get('status')}; "
+                 f"{feasibility(log)}", fontsize=10)
     fig.tight_layout()
     path = path or log.path.with_suffix(".png")
     fig.savefig(path, dpi=100)

@@ -139,3 +139,25 @@ def test_summary_says_when_the_iterations_stat_and_the_logged_iterations_differ(
     first, second = out.getvalue().split("\n\n")
     assert "iterations = 61 (2 logged on /solver/iteration)   setup" in first
     assert "iterations = 2   setup" in second and "logged on" not in second
+
+
+def test_summary_gives_the_evaluators_feasibility_apart_from_the_solver_status(table1,
+                                                                             tmp_path):
+    """The neutral guess 'converges' here, but its motion violates constraints: the summary
+    says which families are over FEASIBILITY_TOL; a run without evaluation says so."""
+    from gaitbench.problems.evaluator import FEASIBILITY_TOL, evaluate, feasible
+
+    r = guess_result(table1)
+    r = replace(r, evaluation=evaluate(table1, r.solution))
+    families = r.evaluation.violations
+    over = [k for k, tol in FEASIBILITY_TOL.items() if not families[k] <= tol]
+    assert over and not feasible(families)
+    path = write_log(tmp_path / "judged.mcap", table1, r)
+    bare = write_log(tmp_path / "bare.mcap", table1, guess_result(table1))
+    out = io.StringIO()
+    assert run_inspect([str(path), str(bare)], out=out) == 0
+    judged, plain = out.getvalue().split("\n\n")
+    line = next(ln for ln in judged.splitlines() if ln.startswith("  feasible"))
+    assert line.startswith("  feasible   infeasible: ")
+    assert all(f"{k} " in line for k in over)
+    assert "  feasible   no evaluation" in plain
