@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 
 from .errors import UsageError
-from .paths import output_dir
+from .paths import note_other_files, output_dir
 from .results import read_results
 
 STICK_FRAMES = 7
@@ -320,4 +320,5 @@ def plot_command(directory: str, out: str | None, stream: TextIO) -> int:
                 written += save(fig, target / f"{scenario}_{name}")
     written += save(cost_vs_runtime(df), target / "cost_vs_runtime")
     print(f"wrote {len(written)} files to {target}", file=stream)
+    note_other_files(target, written, stream, (".png", ".pdf"))
     return 0

@@ -23,3 +23,16 @@ def output_dir(path: str | Path, what: str) -> Path:
         raise UsageError(f"{what} {path}: cannot create the directory ({exc.strerror})"
                          ) from None
     return path
+
+
+def note_other_files(target: Path, written, stream, suffixes=(".csv", ".png", ".pdf")) -> None:
+    """Say on ``stream`` which files of ``target`` with these suffixes this command did not
+    write (left from an earlier run into the same directory): they are kept, not deleted,
+    but must not be taken for this run's."""
+    mine = {Path(p).resolve() for p in written}
+    other = sorted(p.name for p in target.iterdir()
+                   if p.is_file() and p.suffix in suffixes and p.resolve() not in mine)
+    if other:
+        shown = ", ".join(other[:6]) + (f" and {len(other) - 6} more" if len(other) > 6 else "")
+        print(f"note: {target} also holds {len(other)} file(s) this command did not write "
+              f"(kept): {shown}", file=stream)

@@ -11,7 +11,7 @@ import pandas as pd
 from gaitbench.problems import PAPER_SCENARIOS, get_scenario
 
 from .errors import UsageError
-from .paths import output_dir
+from .paths import note_other_files, output_dir
 from .render import to_latex, to_markdown
 from .results import CSV_NAME, read_results
 from .tables import (
@@ -160,6 +160,8 @@ def report_command(directory: str, fmt: str, output: str | None, out: TextIO) ->
             for key, _, table in tables:
                 table.to_csv(target / f"{key}.csv")
             print(f"wrote {len(tables)} CSV tables to {target}", file=out)
+            note_other_files(target, [target / f"{key}.csv" for key, _, _ in tables], out,
+                             (".csv",))
         else:
             for key, _, table in tables:
                 print(f"# {key}", file=out)

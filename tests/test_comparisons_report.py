@@ -187,3 +187,16 @@ def test_results_file_mode_follows_the_umask_and_long_messages_are_marked_cut(tm
     text = "x" * 400 + "\nsecond line"
     assert _first(text) == "x" * (MESSAGE_CHARS - 3) + "..."
     assert _first("short\nsecond") == "short"
+
+
+def test_csv_tables_into_a_used_directory_name_the_files_they_did_not_write(results,
+                                                                          tmp_path, capsys):
+    write_results(tmp_path / "r", results)
+    target = tmp_path / "t"
+    target.mkdir()
+    (target / "reproduction_far.csv").write_text("left from another report\n")
+    assert main(["report", str(tmp_path / "r"), "--format", "csv", "--output",
+                 str(target)]) == 0
+    out = capsys.readouterr().out
+    assert "1 file(s) this command did not write (kept): reproduction_far.csv" in out
+    assert (target / "reproduction_far.csv").read_text() == "left from another report\n"
