@@ -210,3 +210,17 @@ def test_hard_table4_is_feasible_at_150_Nm_with_q1_one_degree_earlier():
     assert res.evaluation.max_violation_mesh <= 1e-6
     assert res.evaluation.dyn_consistency <= 1e-3
     assert np.abs(res.solution.Q).max() <= 150.0 + 1e-6
+
+
+def test_history_holds_every_ipopt_solve_of_the_homotopy():
+    """The 'paper' solve and the hard solve(s) after it are all in the history, numbered by
+    'solve', each with IPOPT's iteration 0: rows = iterations + solves."""
+    res = run(paper_problem("table1"), CollocationOptions(formulation="hard", N=20))
+    assert res.success
+    solves = res.stats["homotopy"].split("; ")
+    assert solves[0].startswith("paper ")
+    numbers = [int(h["solve"]) for h in res.history]
+    assert sorted(set(numbers)) == list(range(len(solves)))
+    assert numbers == sorted(numbers)
+    assert len(res.history) == res.stats["iterations"] + len(solves)
+    assert [h["iter"] for h in res.history] == list(range(len(res.history)))

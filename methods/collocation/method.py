@@ -187,24 +187,25 @@ def _prepare(problem, options, guess, transfer=True):
     return tr, built, tau_f, tau, lbx, ubx, w0, lam_x0, lam_g0, start
 
 
-def _spent(prior: SolveResult | None) -> tuple[int, float, list[str]]:
-    """Iterations, solve time and a log entry of a failed first attempt, counted in the
-    result of the attempt that follows it."""
+def _spent(prior: SolveResult | None) -> tuple[int, float, list[str], list[dict]]:
+    """Iterations, solve time, a log entry and the history of a failed first attempt,
+    counted in the result of the attempt that follows it."""
     if prior is None:
-        return 0, 0.0, []
+        return 0, 0.0, [], []
     return (int(prior.stats["iterations"]), float(prior.stats["solve_s"]),
-            [f"{prior.stats['start']} {prior.status} {prior.stats['iterations']} it"])
+            [f"{prior.stats['start']} {prior.status} {prior.stats['iterations']} it"],
+            list(prior.history))
 
 
 def _run_direct(problem, options, guess, t_start, transfer=True, prior=None) -> SolveResult:
     tr, built, tau_f, tau, lbx, ubx, w0, lam_x0, lam_g0, start = _prepare(
         problem, options, guess, transfer
     )
-    pre_it, pre_s, log = _spent(prior)
+    pre_it, pre_s, log, pre_hist = _spent(prior)
     setup_s = time.perf_counter() - t_start - pre_s
     out = tr.solve(tau_f, lbx, ubx, w0, lam_x0, lam_g0)
     res = _result(problem, options, tr, tau_f, tau, [out], setup_s, built, start, t_start,
-                  extra_iterations=pre_it, extra_solve_s=pre_s)
+                  extra_iterations=pre_it, extra_solve_s=pre_s, extra_history=pre_hist)
     if log:
         res.stats.update(first_attempt=log[0])
     return res
@@ -224,13 +225,14 @@ def homotopy(problem: Problem, options: CollocationOptions, guess: SolveResult |
         (the smallest s solved, inf if none); iterations and times are totals.
     """
     t_start = time.perf_counter() if t_start is None else t_start
-    pre_it, pre_s, log = _spent(prior)
+    pre_it, pre_s, log, pre_hist = _spent(prior)
     if guess is None or guess.solution is None:
         soft = _run_direct(problem, replace(options, formulation="paper", start="direct"),
                            None, t_start)
         log.append(f"paper {soft.status} {soft.stats['iterations']} it")
         pre_s += soft.stats["solve_s"]
         pre_it += soft.stats["iterations"]
+        pre_hist += soft.history
         guess = soft if soft.solution is not None else None
     tr, built, tau_f, tau, lbx, ubx, w0, lam_x0, lam_g0, start = _prepare(
         problem, options, guess, transfer=False
@@ -260,7 +262,7 @@ def homotopy(problem: Problem, options: CollocationOptions, guess: SolveResult |
             break
     res = _result(problem, options, tr, tau_f, tau, outs, setup_s, built,
                   f"homotopy from {start}", t_start, extra_iterations=pre_it,
-                  extra_solve_s=pre_s)
+                  extra_solve_s=pre_s, extra_history=pre_hist)
     res.stats.update(homotopy="; ".join(log), homotopy_s_reached=float(reached))
     if not res.success:
         res = replace(res, message=f"{res.message}; homotopy solved down to s = {reached:g}"
@@ -269,10 +271,16 @@ def homotopy(problem: Problem, options: CollocationOptions, guess: SolveResult |
 
 
 def _result(problem, options, tr: Transcription, tau_f, tau, outs: list[IpoptOutcome],
-            setup_s, built, start, t_start, extra_iterations=0, extra_solve_s=0.0
-            ) -> SolveResult:
+            setup_s, built, start, t_start, extra_iterations=0, extra_solve_s=0.0,
+            extra_history=()) -> SolveResult:
     """The common result of the last IPOPT call of ``outs`` (iterations, solve time and
-    history summed over all of them)."""
+    history summed over all of them, after the ``extra_*`` of earlier solves: the
+    homotopy's 'paper' solve, a failed first attempt).
+
+    History rows: IPOPT's per-iteration record of every solve in order, iteration 0 of
+    each included (so a solve of k iterations gives k + 1 rows), ``iter`` counting rows
+    and ``solve`` numbering the IPOPT calls (0 first; ``stats['homotopy']`` says what
+    each was)."""
     out = outs[-1]
     model = problem.model
     Tb = model.scaling.time
@@ -287,12 +295,15 @@ def _result(problem, options, tr: Transcription, tau_f, tau, outs: list[IpoptOut
     tw, w = tr.costate(tau_f, out.lam_x, out.lam_g)
     costate = Costate(t=tw * Tb, w=w, source="multipliers")
     st = out.stats
-    history = []
-    for o in outs:
+    history = [dict(row) for row in extra_history]
+    for k, row in enumerate(history):
+        row["iter"] = float(k)
+    first = 1 + max((int(r.get("solve", 0)) for r in history), default=-1)
+    for n, o in enumerate(outs):
         its = o.stats.get("iterations", {})
         keys = [k for k in ("obj", "inf_pr", "inf_du", "mu", "alpha_pr", "alpha_du") if k in its]
         history += [
-            {"iter": float(len(history) + i),
+            {"iter": float(len(history) + i), "solve": float(first + n),
              **{("objective" if k == "obj" else k): float(its[k][i]) for k in keys}}
             for i in range(len(its.get("obj", [])))
         ]
