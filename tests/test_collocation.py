@@ -224,3 +224,23 @@ def test_history_holds_every_ipopt_solve_of_the_homotopy():
     assert numbers == sorted(numbers)
     assert len(res.history) == res.stats["iterations"] + len(solves)
     assert [h["iter"] for h in res.history] == list(range(len(res.history)))
+
+
+def test_walks_in_step_length_and_obstacle_height_reuse_each_solution():
+    """Each step of a walk starts from the last solution: on the same NLP (step length) a
+    warm re-solve, on the NLP of another obstacle height with the multipliers carried
+    over. Measured (hard, N = 50): step 0.49, 0.50, 0.51 m in 40, 20, 9 iterations;
+    obstacle 0.1 down to 0.02 m in 77, 16, 14, 14, 17."""
+    from gaitbench.methods.collocation import obstacle_height_walk, step_length_walk
+
+    opts = CollocationOptions(formulation="hard", N=50)
+    steps = step_length_walk(paper_problem("table1"), [0.49, 0.50, 0.51], opts)
+    assert all(r.success for r in steps)
+    assert [r.stats["start"] for r in steps[1:]] == ["warm (primal + dual)"] * 2
+    heights = obstacle_height_walk(paper_problem("obstacle"), [0.1, 0.08, 0.06, 0.04, 0.02],
+                                   opts)
+    assert all(r.success for r in heights), [r.status for r in heights]
+    assert [r.stats["start"] for r in heights[1:]] == ["mesh transfer (primal + dual)"] * 4
+    assert max(r.stats["iterations"] for r in heights[1:]) < heights[0].stats["iterations"]
+    J = [r.stats["objective"] for r in heights]
+    assert J == sorted(J, reverse=True)  # a lower bump costs less on this branch

@@ -6,7 +6,7 @@ constraints as hard constraints) and 'paper' (the PMP method's penalised problem
 
 from gaitbench.methods.registry import MethodSpec, register
 
-from .continuation import continuation, step_length_walk
+from .continuation import continuation, mesh_walk, obstacle_height_walk, step_length_walk
 from .method import clear_cache, run, transcription
 from .options import CollocationOptions, CollocationOptionsError
 
@@ -20,6 +20,6 @@ register(
 )
 
 __all__ = [
-    "CollocationOptions", "CollocationOptionsError", "clear_cache", "continuation", "run",
-    "step_length_walk", "transcription",
+    "CollocationOptions", "CollocationOptionsError", "clear_cache", "continuation", "mesh_walk",
+    "obstacle_height_walk", "run", "step_length_walk", "transcription",
 ]

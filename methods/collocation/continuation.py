@@ -49,3 +49,32 @@ def step_length_walk(
     return continuation(
         (make(replace(base.scenario, step_length=L)), options) for L in lengths
     )
+
+
+def obstacle_height_walk(
+    base: Problem, heights: Iterable[float], options: CollocationOptions,
+    make: Callable[..., Problem] = Problem,
+) -> list[SolveResult]:
+    """Continuation in the obstacle height of ``base``'s scenario (m; other data unchanged).
+
+    Each height has its own NLP (the height is a constant of the point functions) of the
+    same layout, so each solve starts from the last one's primal and dual solution
+    (``mesh_transfer``, a copy on the same mesh). Walk down from a height that solves:
+    measured on the obstacle scenario, hard, trapezoidal N = 50, the walk 0.1, 0.08,
+    0.06, 0.04, 0.02, 0.01 m solves every height in 77 (cold), 16, 14, 14, 17, 10 IPOPT
+    iterations (J 0.1208 down to 0.0656), while the walk up from flat ground fails at
+    0.02 m: the flat optimum moves the foot below 2 cm at mid-swing, and from there the
+    low bump is a local infeasibility (cold solves at 0.01 and 0.02 m fail too, and the
+    penalised formulation converges there with the foot under the bump, J 0.58 and
+    1.98)."""
+    return continuation(
+        (make(replace(base.scenario, obstacle_height=h)), options) for h in heights
+    )
+
+
+def mesh_walk(problem: Problem, sizes: Iterable[int], options: CollocationOptions
+              ) -> list[SolveResult]:
+    """Continuation in the mesh size N: each mesh starts from the last solution, its
+    trajectory re-sampled and its multipliers carried over (``mesh_transfer.py``), so the
+    walk refines one local optimum."""
+    return continuation((problem, replace(options, N=int(N))) for N in sizes)

@@ -18,9 +18,11 @@ local optimum). The multipliers have a mesh-free meaning, so they can be carried
   ratio 1.00002, row 1 2.00004 (h ratio 2), node multipliers as the weight rule says;
 - the multipliers of the fixed end states are w(0) and -w(T): copied.
 
-Only the formulation and problem structure must match (the same point functions); the
-multipliers are a start, not a claim: IPOPT's warm start from them is checked by IPOPT's
-own convergence like any other.
+Only the formulation and the point sizes must match (the same states, controls,
+algebraic variables and constraint rows per point); the point functions may differ in a
+constant (the obstacle height of ``continuation.obstacle_height_walk``), and on the same
+mesh the transfer is a copy. The multipliers are a start, not a claim: IPOPT's warm start
+from them is checked by IPOPT's own convergence like any other.
 """
 
 from __future__ import annotations

@@ -146,11 +146,13 @@ def _same_nlp(guess, tr) -> bool:
 
 
 def _transferable(guess, tr) -> bool:
-    """The guess was solved by collocation on another mesh or scheme of the same
-    formulation and model: its multipliers can be carried over (``mesh_transfer``)."""
+    """The guess was solved by collocation on another NLP of the same formulation and
+    point sizes (another mesh or scheme, or a problem whose point functions differ in a
+    constant, e.g. the obstacle height): its multipliers can be carried over
+    (``mesh_transfer``; on the same mesh that is a copy)."""
     prev = guess.solution.torque if guess is not None and guess.solution is not None else None
     return (isinstance(prev, SchemeInterpolant) and prev.key != tr.key
-            and prev.key[0] == tr.key[0] and prev.key[1][0] == tr.key[1][0]
+            and prev.key[1][0] == tr.key[1][0]
             and mesh_transfer.source_layout(prev, tr.layout) is not None)
 
 

@@ -42,7 +42,8 @@ class CollocationOptions:
     primal and dual solution; a failed step is retried once at the geometric mean of the
     last solved s and the failed one. 'auto': 'direct' when ``guess`` was solved
     by collocation in the same formulation (on the same NLP: a warm re-solve; on another
-    mesh or scheme: its multipliers carried over, ``mesh_transfer.py``), else 'homotopy';
+    mesh, scheme or obstacle height: its multipliers carried over, ``mesh_transfer.py``),
+    else 'homotopy';
     if 'direct' fails, the homotopy is tried from the same guess (trajectory only). For
     'paper' (and 'direct'), a failed start from carried multipliers is retried from the
     trajectory only; the result counts both attempts (``stats['first_attempt']``)."""
