@@ -281,3 +281,13 @@ def test_an_output_path_that_is_a_file_is_refused_and_kept(fake, tmp_path, capsy
         assert main(argv) == EXIT_USAGE
         assert f"{afile}: exists and is not a directory" in capsys.readouterr().err
     assert afile.read_text() == "mine"
+
+
+def test_the_progress_line_says_when_a_converged_run_is_infeasible():
+    from gaitbench.comparisons.runner import status_line
+
+    row = dict(scenario="table2", method="pmp", success=True, feasible=False,
+               status="converged", energy_J=93.5, max_violation=111.2,
+               worst_constraint="contact_B", total_s=0.5)
+    assert status_line(3, 36, row).endswith("(converged, infeasible: contact_B 1.1e+02)")
+    assert "infeasible" not in status_line(3, 36, {**row, "feasible": True})
