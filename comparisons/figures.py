@@ -115,7 +115,7 @@ def stick_diagram(logs: dict[str, Run], scenario: str):
     The trunk is a segment from the hip through its centre of mass G2 to twice that
     distance (the same as the Foxglove scene); a converged run that the evaluator finds
     infeasible says so in its title with its worst constraint family."""
-    from gaitbench.problems.evaluator import feasible
+    from gaitbench.problems.evaluator import infeasibilities
     from gaitbench.problems.model import full_model
 
     plt = _plt()
@@ -150,9 +150,11 @@ def stick_diagram(logs: dict[str, Run], scenario: str):
         energy = ev.get("energy_J")
         tail = f"E = {energy:.1f} J" if isinstance(energy, float) else ""
         families = ev.get("violations")
-        if run.success and isinstance(families, dict) and not feasible(families):
-            worst = max(families, key=lambda k: families[k] or 0.0)
-            tail += f", infeasible ({worst} {families[worst]:.2g})"
+        if run.success and isinstance(families, dict):
+            failed = infeasibilities(families, ev.get("dyn_consistency"))
+            if failed:
+                name, value, _ = max(failed, key=lambda x: x[1] / x[2])
+                tail += f", infeasible ({name} {value:.2g})"
         if not run.success:
             tail = f"FAILED: {run.status}" + (f", {tail}" if tail else "")
         ax.set_title(f"{method}\n{tail}", fontsize=9, color="k" if run.success else "C3")

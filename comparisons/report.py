@@ -53,7 +53,8 @@ def build_tables(df: pd.DataFrame, date: str) -> list[tuple[str, str, pd.DataFra
     tables.append(("feasible", "Feasible: the evaluator's verdict on each converged run "
                    "(every constraint on the fine grid within FEASIBILITY_TOL: 1e-6 end "
                    "state, 1e-3 rad joints, 1 mm clearance, 0.1 % torque box, 8.6 N contact;"
-                   " blank: the run failed)", feasibility_overview(df)))
+                   " and the re-simulated heel within 1 mm of its target; blank: the run "
+                   "failed)", feasibility_overview(df)))
     present = list(dict.fromkeys(df["scenario"]))
     order = [s for s in PAPER_SCENARIOS if s in present] + \
         [s for s in present if s not in PAPER_SCENARIOS]
@@ -77,7 +78,7 @@ def build_tables(df: pd.DataFrame, date: str) -> list[tuple[str, str, pd.DataFra
 COLUMN_UNITS = {
     "success": "the solver's own convergence test (yes / no)",
     "feasible": "the evaluator's verdict: every constraint family within FEASIBILITY_TOL "
-                "on the fine grid (yes / no)",
+                "on the fine grid and dyn_consistency within 1 mm (yes / no)",
     "energy_J": "E = integral of sum |dq_i Q_i| dt (J); a failed run's is its last iterate's",
     "dE_pct": "(E - E_paper) / E_paper (%), converged runs only",
     "mean_speed_kmh": "mean hip speed over the swing (km/h)",
@@ -127,7 +128,8 @@ def fill_from_logs(df: pd.DataFrame, directory: str | Path) -> pd.DataFrame:
         if not missing or pd.isna(row["log"]) or not row["log"]:
             continue
         try:
-            families = read(Path(directory) / row["log"]).metadata["evaluation"]["violations"]
+            record = read(Path(directory) / row["log"]).metadata["evaluation"]
+            families = record["violations"]
         except (LogError, KeyError, OSError, TypeError):
             continue
         if not isinstance(families, dict):
@@ -137,7 +139,7 @@ def fill_from_logs(df: pd.DataFrame, directory: str | Path) -> pd.DataFrame:
             df.loc[i, "worst_constraint"] = (
                 worst if worst and (families[worst] or 0) > 0 else "")
         if pd.isna(row["feasible"]):
-            df.loc[i, "feasible"] = feasible(families)
+            df.loc[i, "feasible"] = feasible(families, record.get("dyn_consistency"))
     return df
 
 

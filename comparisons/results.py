@@ -68,7 +68,8 @@ the first line of a failure's reason (cut at 300 characters, marked by '...');
 guess_from names the run whose result was this run's guess and whether it was solved in
 the same job or read back from its log (its time is not in this row's); feasible
 is the evaluator's verdict on the motion (every constraint family within
-``problems.evaluator.FEASIBILITY_TOL`` on the fine grid; empty without an evaluation),
+``problems.evaluator.FEASIBILITY_TOL`` on the fine grid and dyn_consistency within
+``DYNAMICS_TOL``, 1 mm; empty without an evaluation),
 separate from success (the solver's own convergence test).
 
 Units: energy_J J; mean_speed_kmh km/h; single_support_pct %; cost, cost_penalized
@@ -144,7 +145,7 @@ def make_row(
         worst = max((ev.violations or {}).items(), key=lambda kv: _num(kv[1]),
                     default=("", 0.0))
         row["worst_constraint"] = worst[0] if _num(worst[1]) > 0 else ""
-        row["feasible"] = feasible(ev.violations or {})
+        row["feasible"] = feasible(ev.violations or {}, ev.dyn_consistency)
         peaks = [abs(_num(v)) for v in (ev.peak_torque or ())]
         row["peak_torque"] = max(peaks) if peaks else math.nan
     elif "objective" in st:

@@ -106,7 +106,7 @@ def solve_band(band: Band, stream: TextIO | None = None) -> list[dict]:
             worst = max((ev.violations or {}).items(), key=lambda kv: kv[1],
                         default=("", 0.0)) if ev else ("", 0.0)
             row.update(success=bool(res.success), status=res.status,
-                       feasible=feasible(ev.violations or {}) if ev else None,
+                       feasible=feasible(ev.violations or {}, ev.dyn_consistency) if ev else None,
                        energy_J=ev.energy_J if ev else math.nan,
                        max_violation=ev.max_violation if ev else math.nan,
                        worst_constraint=worst[0] if worst[1] > 0 else "",

@@ -67,20 +67,20 @@ def _fmt(v: Any) -> str:
 
 
 def feasibility(log: RunLog) -> str:
-    """The evaluator's verdict on the logged motion (``problems.evaluator.feasible``:
-    every constraint family within FEASIBILITY_TOL), apart from the solver's status:
-    'feasible', 'infeasible: <family> <value> > <tolerance>' for each family over, or
-    'no evaluation'."""
-    from gaitbench.problems.evaluator import FEASIBILITY_TOL, feasible
+    """The evaluator's verdict on the logged motion (``problems.evaluator.infeasibilities``:
+    every constraint family within FEASIBILITY_TOL, the dynamic consistency within
+    DYNAMICS_TOL), apart from the solver's status: 'feasible', 'infeasible: <check>
+    <value> > <tolerance>' for each check failed, or 'no evaluation'."""
+    from gaitbench.problems.evaluator import infeasibilities
 
-    families = log.metadata.get("evaluation", {}).get("violations")
+    ev = log.metadata.get("evaluation", {})
+    families = ev.get("violations")
     if not isinstance(families, dict) or not families:
         return "no evaluation"
-    if feasible(families):
+    failed = infeasibilities(families, ev.get("dyn_consistency"))
+    if not failed:
         return "feasible"
-    over = [f"{k} {_fmt(families.get(k))} > {tol:.3g}" for k, tol in FEASIBILITY_TOL.items()
-            if not (isinstance(families.get(k), int | float) and families[k] <= tol)]
-    return "infeasible: " + ", ".join(over)
+    return "infeasible: " + ", ".join(f"{k} {_fmt(v)} > {tol:.3g}" for k, v, tol in failed)
 
 
 def _iterations(log: RunLog) -> str:

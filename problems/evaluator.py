@@ -55,18 +55,41 @@ eq. (27) cannot claim to resolve. Fixed once for every scenario and method, not 
 result; a solver's own convergence test (``SolveResult.success``) is a separate verdict."""
 
 
-def feasible(violations: dict[str, float]) -> bool:
-    """Whether every family of ``violations`` (``Evaluation.violations``) is within
-    ``FEASIBILITY_TOL``; a missing or non-finite value is not feasible."""
+DYNAMICS_TOL = 1e-3
+"""Largest dynamic-consistency error (``Evaluation.dyn_consistency``: the re-simulated final
+heel position's distance from its target, m) of a feasible motion: issue 3's bound for
+the collocation method (1e-3 m), applied to every method. It is what catches a motion whose
+own dynamics defects are not met (SCP stopped with its linearised constraints unmet on
+Table III: 4.7 mm), and a coarse or low-order torque interpolant that does not reproduce
+the motion (trapezoidal N = 100 on Table V: 3.6 mm)."""
+
+
+def _float(v) -> float:
+    try:
+        return float(v)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def infeasibilities(violations: dict[str, float], dyn_consistency: float
+                    ) -> list[tuple[str, float, float]]:
+    """(name, value, tolerance) of every check a motion fails: the constraint families of
+    ``violations`` (``Evaluation.violations``) against ``FEASIBILITY_TOL`` and the dynamic
+    consistency against ``DYNAMICS_TOL``; a missing or non-finite value fails."""
+    out = []
     for family, tol in FEASIBILITY_TOL.items():
-        v = violations.get(family, math.nan)
-        try:
-            v = float(v)
-        except (TypeError, ValueError):
-            return False
+        v = _float(violations.get(family))
         if not v <= tol:
-            return False
-    return True
+            out.append((family, v, tol))
+    d = _float(dyn_consistency)
+    if not d <= DYNAMICS_TOL:
+        out.append(("dyn_consistency", d, DYNAMICS_TOL))
+    return out
+
+
+def feasible(violations: dict[str, float], dyn_consistency: float) -> bool:
+    """Whether the motion passes every check of ``infeasibilities``."""
+    return not infeasibilities(violations, dyn_consistency)
 
 
 class _Batch:

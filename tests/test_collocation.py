@@ -150,13 +150,15 @@ def test_warm_restart_from_own_solution_is_immediate():
 _HARD_FAILS = {
     "table3_heel_up": "measured: with Q_max = 150 N m the contact homotopy N >= -s W stops "
     "at s = 0.09 (IPOPT Infeasible_Problem_Detected below), the stance hip at 150 N m over "
-    "94 % of the swing; with every Q_max = 400 N m it solves (hips and swing knee at 400 N m, "
-    "E = 1513 J), at 300 N m it stops at s = 0.006 (bench.py --torque-limits); the heel-up "
-    "knee under q5 <= 0 is what fails (contact_diagnosis.py)",
+    "94 % of the swing; with every Q_max = 400 N m it converges on its mesh (hips and swing "
+    "knee at 400 N m, E = 1513 J; not fine-grid feasible), at 300 N m it stops at "
+    "s = 0.006 (bench.py --torque-limits); the heel-up knee under q5 <= 0 is what fails "
+    "(contact_diagnosis.py)",
     "table4_swing_ankle": "measured: with Q_max = 150 N m the homotopy stops at s = 0.075; "
-    "with every Q_max = 300 N m the problem solves (stance ankle and both hips at 300 N m, "
-    "E = 1031 J), at 250 N m it stops at s = 0.003 (bench.py --torque-limits); at 150 N m "
-    "it solves with both q1 ends 1 deg earlier (contact_diagnosis.py, test below)",
+    "with every Q_max = 300 N m it converges on its mesh (stance ankle and both hips at "
+    "300 N m, E = 1031 J; not fine-grid feasible), at 250 N m it stops at s = 0.003 "
+    "(bench.py --torque-limits); at 150 N m it solves with both q1 ends 1 deg earlier "
+    "(contact_diagnosis.py, test below)",
 }
 """Paper scenarios 'hard' does not solve yet (run=False: each failure costs minutes)."""
 
@@ -177,10 +179,13 @@ def test_hard_hermite_simpson_meets_every_constraint(name):
     assert res.evaluation.dyn_consistency <= 1e-3
 
 
-def test_hard_table4_is_feasible_once_the_torque_box_is_wider():
-    """The reason given for table4's xfail above: its end conditions admit a motion with
-    N_A, N_B >= 0 when every |Q_i| may reach 300 N m, so the failure at 150 N m is not the
-    transcription's: a wider box, or other end data (the next test), admits one."""
+def test_hard_table4_converges_on_its_mesh_once_the_torque_box_is_wider():
+    """The reason given for table4's xfail above: with every |Q_i| allowed 300 N m the
+    hard problem converges and meets N_A, N_B >= 0 and every other constraint at its
+    nodes (the issue's mesh test), so the failure at 150 N m is the box's, not the
+    transcription's. This solution is not a feasible motion on the evaluator's fine grid
+    (N_A -12.7 N between nodes: its torques switch at the box and the quadratic torque
+    interpolant overshoots; docs/results.md); the q1 variant of the next test is."""
     import dataclasses
 
     from gaitbench.methods import solve
@@ -203,11 +208,14 @@ def test_hard_table4_is_feasible_at_150_Nm_with_q1_one_degree_earlier():
     from gaitbench.methods import solve
     from gaitbench.methods.collocation.contact_diagnosis import shifted
     from gaitbench.problems import Problem
+    from gaitbench.problems.evaluator import infeasibilities
 
     moved = Problem(shifted(paper_problem("table4_swing_ankle").scenario, -1.0))
     res = solve(moved, "collocation", CollocationOptions(N=100))
     assert res.success, res.message
     assert res.evaluation.max_violation_mesh <= 1e-6
+    # and a feasible motion on the fine grid too (E = 143.9 J measured)
+    assert infeasibilities(res.evaluation.violations, res.evaluation.dyn_consistency) == []
     assert res.evaluation.dyn_consistency <= 1e-3
     assert np.abs(res.solution.Q).max() <= 150.0 + 1e-6
 

@@ -154,15 +154,20 @@ def test_the_feasible_column_is_filled_from_the_log_of_an_older_table(tmp_path, 
     """A results.csv written before the column existed gets feasible from the run's
     logged evaluation (the same rule as a new row: FEASIBILITY_TOL)."""
     from gaitbench.comparisons.report import fill_from_logs
-    from gaitbench.problems.evaluator import FEASIBILITY_TOL, feasible
+    from gaitbench.problems.evaluator import DYNAMICS_TOL, FEASIBILITY_TOL, feasible
 
     ok = {k: 0.5 * v for k, v in FEASIBILITY_TOL.items()}
-    assert feasible(ok) and not feasible({**ok, "contact_B": 2 * FEASIBILITY_TOL["contact_B"]})
-    assert not feasible({k: v for k, v in ok.items() if k != "clearance"})  # missing family
-    assert not feasible({**ok, "torque_box": float("nan")})
+    dyn = 0.5 * DYNAMICS_TOL
+    assert feasible(ok, dyn)
+    assert not feasible({**ok, "contact_B": 2 * FEASIBILITY_TOL["contact_B"]}, dyn)
+    assert not feasible(ok, 2 * DYNAMICS_TOL)  # the re-simulated heel misses its target
+    assert not feasible({k: v for k, v in ok.items() if k != "clearance"}, dyn)  # missing
+    assert not feasible({**ok, "torque_box": float("nan")}, dyn)
+    assert not feasible(ok, None)
 
     class FakeLog:
-        metadata = {"evaluation": {"violations": {**ok, "contact_A": 20.0}}}
+        metadata = {"evaluation": {"violations": {**ok, "contact_A": 20.0},
+                                   "dyn_consistency": dyn}}
 
     monkeypatch.setattr("gaitbench.logs.read", lambda path: FakeLog())
     df = frame([dict(_row("table1", "A", True, 72.0, 1, 1, 1, 20.0, 0, 70.6),

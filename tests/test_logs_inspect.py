@@ -145,13 +145,13 @@ def test_summary_gives_the_evaluators_feasibility_apart_from_the_solver_status(t
                                                                              tmp_path):
     """The neutral guess 'converges' here, but its motion violates constraints: the summary
     says which families are over FEASIBILITY_TOL; a run without evaluation says so."""
-    from gaitbench.problems.evaluator import FEASIBILITY_TOL, evaluate, feasible
+    from gaitbench.problems.evaluator import evaluate, infeasibilities
 
     r = guess_result(table1)
     r = replace(r, evaluation=evaluate(table1, r.solution))
-    families = r.evaluation.violations
-    over = [k for k, tol in FEASIBILITY_TOL.items() if not families[k] <= tol]
-    assert over and not feasible(families)
+    over = [name for name, _, _ in infeasibilities(r.evaluation.violations,
+                                                   r.evaluation.dyn_consistency)]
+    assert over
     path = write_log(tmp_path / "judged.mcap", table1, r)
     bare = write_log(tmp_path / "bare.mcap", table1, guess_result(table1))
     out = io.StringIO()
