@@ -47,7 +47,8 @@ RUN_FIELDS = (
     "schema_version", "scenario", "method", "formulation", "scheme", "N", "status", "success",
     "message", "energy_J", "cost", "max_violation", "dyn_consistency", "setup_s", "solve_s",
     "iterations", "motion_source", "interpolation", "active_joints", "locked_joints",
-    "gaitbench_version", "git_commit", "python_version", "casadi_version", "ipopt_version",
+    "gaitbench_version", "git_commit", "git_commit_source", "python_version", "casadi_version",
+    "ipopt_version",
     "cvxpy_version", "osqp_version", "mcap_version", "cpu", "cpu_count", "platform",
     "written_at", "log_note",
 )

@@ -42,18 +42,36 @@ def cpu() -> str:
     return platform.processor() or platform.machine()
 
 
+def checkout() -> tuple[Path, str] | None:
+    """(root, source) of the gaitbench git checkout this process runs: the package's own
+    folder (an editable install, source 'package'), else the working directory when it is a
+    gaitbench checkout (``pip install .`` then run from it, source 'working directory': the
+    installed copy is then assumed to be that checkout's); None when neither is."""
+    for root, source in ((Path(__file__).resolve().parent.parent, "package"),
+                         (Path.cwd(), "working directory")):
+        pyproject = root / "pyproject.toml"
+        try:
+            if pyproject.is_file() and 'name = "gaitbench"' in pyproject.read_text():
+                return root, source
+        except OSError:
+            continue
+    return None
+
+
 @functools.cache
 def git_commit() -> str | None:
-    """HEAD commit of the checkout this package runs from, '+dirty' if it has local changes;
+    """HEAD commit of ``checkout()``, '+dirty' if it has local changes to tracked files;
     None outside a git checkout."""
-    here = Path(__file__).resolve().parent
+    found = checkout()
+    if found is None:
+        return None
     try:
-        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True,
+        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=found[0], capture_output=True,
                               text=True, timeout=5)
         if head.returncode != 0:
             return None
         dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
-                               cwd=here, capture_output=True, text=True, timeout=5)
+                               cwd=found[0], capture_output=True, text=True, timeout=5)
     except (OSError, subprocess.SubprocessError):
         return None
     return head.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")
@@ -67,6 +85,7 @@ def provenance() -> dict[str, str | int | None]:
     return {
         "gaitbench_version": _version("gaitbench"),
         "git_commit": git_commit(),
+        "git_commit_source": checkout()[1] if git_commit() else None,
         "python_version": platform.python_version(),
         "casadi_version": _version("casadi"),
         "ipopt_version": ipopt_version(),

@@ -21,9 +21,12 @@ from .model import FullModel
 KNEE_BRANCHES = ("flexed", "counter")
 """The two solutions of the swing leg's inverse kinematics. ``flexed``: the smaller q5, the
 knee bent as a human knee (shin behind the thigh's line); at toe-off this is the paper's
-"heel up" configuration (section 5.1.3, "forward flexion"). ``counter``: the other solution,
-knee bent backwards; at toe-off it is the paper's "heel down" configuration ("backward
-flexion"), the one of every paper case but Table III."""
+"heel up" configuration (section 5.1.3, "forward flexion"; Table III: q5 = -26.2 deg).
+``counter``: the other solution, the larger q5, bent less or backwards; at toe-off it is the
+paper's "heel down" configuration ("backward flexion"), the one of every paper case but
+Table III. With the swing leg nearly straight at toe-off (4-13 mm short) it is a nearly
+straight knee, on either side: q5 = -3.8 (Table I), -2.0 (II, obstacle), +4.6 (IV) and
++2.0 deg (V)."""
 
 SINGULAR_DET = 1e-4
 """|det| (m^2) of the swing-leg velocity Jacobian below which an end posture is singular."""

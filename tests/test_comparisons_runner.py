@@ -291,3 +291,18 @@ def test_the_progress_line_says_when_a_converged_run_is_infeasible():
                worst_constraint="contact_B", total_s=0.5)
     assert status_line(3, 36, row).endswith("(converged, infeasible: contact_B 1.1e+02)")
     assert "infeasible" not in status_line(3, 36, {**row, "feasible": True})
+
+
+def test_the_row_and_its_log_name_the_same_commit(fake, tmp_path):
+    """Both come from logs.provenance.checkout (the package's checkout, else the working
+    directory's): a pip-installed copy once logged none while its row had one."""
+    out = tmp_path / "r"
+    assert main(["run", "table1", "--methods", "fake", "--out", str(out)]) == 0
+    row = read_results(out).iloc[0]
+    run = read(out / row["log"]).run
+    full = run["git_commit"]
+    if full is None:
+        assert pd.isna(row["commit"])
+    else:
+        assert row["commit"] == full[:7] + ("+dirty" if full.endswith("+dirty") else "")
+        assert run["git_commit_source"] in ("package", "working directory")
