@@ -62,3 +62,13 @@ def test_every_subcommand_has_help_with_examples(capsys):
             main([cmd, "--help"])
         assert exc.value.code == 0
         assert "examples:" in capsys.readouterr().out
+
+
+def test_the_readmes_scenario_example_is_accepted(tmp_path, capsys):
+    """The README's 'Add a scenario' file, copied out of the README as it stands."""
+    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+    block = readme.split("### Add a scenario", 1)[1].split("```toml\n", 1)[1].split("```", 1)[0]
+    path = tmp_path / "my_step.toml"
+    path.write_text(block)
+    assert main(["scenarios", "show", str(path)]) == 0
+    assert "step_length = 0.45" in capsys.readouterr().out

@@ -34,8 +34,8 @@ SCP solve time per iteration; gap = SCP cost / IPOPT - 1:
 
 (the first six rows N=20, the last four N=50, Clarabel max_iter 1000). IPOPT takes
 0.009-0.019 s per iteration, so SCP costs ~2x IPOPT per iteration with Clarabel, ~15-30x
-with OSQP, and needs 1.5-6x more iterations. OSQP is 6-20x slower than Clarabel (see
-``SCPOptions.solver``). The other scenarios, N=20: Clarabel:
+with OSQP, and needs 1.5-6x more iterations. OSQP is 6-12x slower than Clarabel at
+N=20, 20-25x at N=50 (see ``SCPOptions.solver``). The other scenarios, N=20: Clarabel:
 table5_flexed_knee converges (414 it, 0.274879; IPOPT 0.27478); with max_iter 1000
 table3_heel_up ends 'infeasible' (861 it, max violation 0.011 at lambda 1e4, 18 s) and
 table4_swing_ankle at max_iter (1000 it, 21 s); OSQP (max_iter 500): table3

@@ -15,8 +15,8 @@ def _default_osqp() -> dict[str, Any]:
 @dataclass(frozen=True)
 class SCPOptions:
     """SCvx successive convexification on a trapezoidal mesh; convex subproblems solved
-    through cvxpy by Clarabel (default) or OSQP (see ``solver``; OSQP measured 6-20x
-    slower).
+    through cvxpy by Clarabel (default) or OSQP (see ``solver``; OSQP measured 6-12x
+    slower at N=20, 20-25x at N=50).
 
     Variables are in the paper's scaled units (eq. 14-15): the trust region is an
     infinity-norm box on the scaled state and normalised torque.
@@ -104,8 +104,8 @@ class SCPOptions:
         obstacle  OSQP       419   2238575    5343         62.4   68.3   0.131675
 
     Both converge to the same optimum (obstacle: both to a local optimum 5.8 % above
-    IPOPT's); OSQP is 6-12x slower (table1 N=50: 129 iterations, 1,182,950 ADMM
-    iterations, 67.8 s against Clarabel's 99 and 3.4 s, same cost 0.072466).
+    IPOPT's); OSQP is 6-12x slower here at N=20 (table1 N=50, 20x: 129 iterations, 1,182,950
+    ADMM iterations, 67.8 s against Clarabel's 99 and 3.4 s, same cost 0.072466).
     N=50, ``bench --solver OSQP --no-collocation``, 2026-12-14, load average ~3.5 (two
     other engineers' jobs): table2 converges in 66 iterations (1,193,950 ADMM
     iterations, 39 re-solves at osqp_eps_min, 102.7 s of which QP 100.3 s) to 0.121222
