@@ -18,7 +18,7 @@ other processes on a shared machine), with the load average printed first:
   is steep in L (J = 0.035 at L = 0.51 m, 0.051 at +5 mm, 0.197 at +1 cm, paper HS N = 100),
   so a 1 cm step is not a small perturbation; ``--warm-step 0.01`` shows it.
 
-Measured 2024-12-14 on the shared 2-core machine, load average 2.8-3.5 (other engineers'
+Measured 2026-12-14 on the shared 2-core machine, load average 2.8-3.5 (other engineers'
 solves running: wall times ~1.3-2x an idle machine; cpu is this process only), derivatives
 'blocks', compiled point functions (one-off compile 0.7 s paper, 1.6 s hard). Cold = build
 + solve, wall median of 3 (1 for N >= 400); warm = step +1 mm. 'hard' cold includes its

@@ -105,7 +105,8 @@ class PMPOptions:
     is still small: at r = 1e5 a change of eps moves the penalised costate too much)."""
     embedding_max_steps: int = 400
     """Pseudo-arclength steps (accepted and rejected) allowed to the embedding
-    (table3_heel_up takes 224 at ``embedding_torque_scale`` = 5, table5 118)."""
+    (table3_heel_up takes 224 at ``embedding_torque_scale`` = 5, table5 118; on the paper
+    route from the short step, table5 took 185 in the paper suite at `c83566e`)."""
     continuation_r_start: float = 1.0
     """Penalty multiplier r of eq. (32) of the first problem; the walk raises it
     geometrically to the scenario's r together with the step length (and obstacle height,

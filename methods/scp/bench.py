@@ -164,7 +164,7 @@ def bench_one(name: str, N: int, solver: str, collocation: bool) -> dict:
         "scp_status": res.status, "scp_iter": st.get("iterations"),
         "qp_iter": st.get("qp_iterations"), "qp_resolves": st.get("qp_resolves"),
         "scp_total_s": st.get("total_s", scp_wall),
-        "scp_qp_s": st.get("osqp_s"), "scp_canon_s": st.get("canonicalisation_s"),
+        "scp_qp_s": st.get("qp_solver_s"), "scp_canon_s": st.get("canonicalisation_s"),
         "scp_lin_s": st.get("linearise_s"), "scp_cost": st.get("objective"),
         "ipopt_status": ref.status, "ipopt_iter": ref.stats["iterations"],
         "ipopt_s": ref.stats["solve_s"], "ipopt_build_s": ref.stats["build_s"],

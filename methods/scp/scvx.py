@@ -64,7 +64,7 @@ class SCvxOutcome:
     """Detail on a failure."""
     stats: dict = field(default_factory=dict)
     """iterations, qp_iterations (all solves, re-solves included), qp_resolves (OSQP
-    re-solves at osqp_eps_min), canonicalisation_s, osqp_s, qp_wall_s, linearise_s,
+    re-solves at osqp_eps_min), canonicalisation_s, qp_solver_s, qp_wall_s, linearise_s,
     objective, infeasibility."""
     history: list = field(default_factory=list)
     """One dict per iteration: iter, cost, J_ref, J_new, predicted, virtual_control,
@@ -133,7 +133,7 @@ def scvx(
     X[0], X[-1] = mesh.ocp.x_start, mesh.ocp.x_end
     eta = opt.trust_radius
     history: list[dict] = []
-    qp_iters, osqp_s, qp_wall, lin_s, compile_s, resolves = 0, 0.0, 0.0, 0.0, 0.0, 0
+    qp_iters, qp_solver_s, qp_wall, lin_s, compile_s, resolves = 0, 0.0, 0.0, 0.0, 0.0, 0
     J, worst = merit(mesh, X, U, lam, mu_v)
     dl_rel = np.inf
     status, message = "max_iter", f"no convergence in {opt.max_iter} SCP iterations"
@@ -147,7 +147,7 @@ def scvx(
             qp = sub.solve(settings, opt.solver)
             qp_iters += qp.iterations
             iters_here += qp.iterations
-            osqp_s += qp.osqp_s
+            qp_solver_s += qp.qp_solver_s
             qp_wall += qp.wall_s
             compile_s += qp.compile_s
             # An inexact QP answer is still a candidate step: the ratio test judges it.
@@ -202,7 +202,7 @@ def scvx(
         "qp_iterations": qp_iters,
         "canonicalisation_s": compile_s,
         "build_s": sub.build_s,
-        "osqp_s": osqp_s,
+        "qp_solver_s": qp_solver_s,
         "qp_wall_s": qp_wall,
         "linearise_s": lin_s,
         "objective": mesh.cost(U),

@@ -52,7 +52,7 @@ class QPOutcome:
     """Penalised cost of the linearised problem at the solution, L(z*)."""
     iterations: int
     """QP solver iterations (ADMM for OSQP, interior-point for Clarabel)."""
-    osqp_s: float
+    qp_solver_s: float
     """QP solver setup + solve time (s) (OSQP or Clarabel)."""
     compile_s: float
     """cvxpy canonicalisation (first solve) or parameter refresh (re-solves) time (s)."""
@@ -189,20 +189,20 @@ class Subproblem:
         wall = time.perf_counter() - t0
         compile_s = float(getattr(self.problem, "compilation_time", 0.0) or 0.0)
         st = self.problem.solver_stats
-        osqp_s = (st.solve_time or 0.0) + (st.setup_time or 0.0)
+        qp_solver_s = (st.solve_time or 0.0) + (st.setup_time or 0.0)
         status = self.problem.status
         accurate = True
         if solver == "OSQP":
             info = getattr(st.extra_stats, "info", None)
             accurate = getattr(info, "status_polish", 0) == 1
         if self.X.value is None:
-            return QPOutcome(status, None, None, np.inf, st.num_iters or 0, osqp_s, compile_s,
+            return QPOutcome(status, None, None, np.inf, st.num_iters or 0, qp_solver_s, compile_s,
                              wall, False)
         l1, l2 = self.violations()
         predicted = (float(self.cost.value) + float(self.lam.value) * l1
                      + 0.5 * float(self.mu_v.value) * l2)
         return QPOutcome(status, self.X.value.copy(), self.U.value.copy(), predicted,
-                         int(st.num_iters or 0), osqp_s, compile_s, wall, accurate)
+                         int(st.num_iters or 0), qp_solver_s, compile_s, wall, accurate)
 
 
 def _apply(coef: np.ndarray, entries, Z: np.ndarray, rows: int) -> np.ndarray:
