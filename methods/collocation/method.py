@@ -42,6 +42,9 @@ from .schemes import scheme_table
 from .transcription import IpoptOutcome, Transcription
 
 METHOD = "collocation"
+CARRIED = "mesh transfer (primal + dual)"
+"""``stats['start']`` of a solve started from a guess on another NLP with its multipliers
+carried over (``mesh_transfer``)."""
 _CACHE: OrderedDict[tuple, Transcription] = OrderedDict()
 CACHE_SIZE = 24
 """Transcriptions kept (each holds compiled IPOPT solvers)."""
@@ -126,13 +129,12 @@ def run(problem: Problem, options: CollocationOptions, guess: SolveResult | None
     if not options.warm_start:
         guess = None
     tr, _ = transcription(problem, options)
-    dual = _same_nlp(guess, tr) or _transferable(guess, tr)
     if options.formulation == "paper" or options.start == "direct":
         res = _run_direct(problem, options, guess, t_start)
-        if res.success or not _transferable(guess, tr):
+        if res.success or res.stats["start"] != CARRIED:
             return res
         return _run_direct(problem, options, guess, t_start, transfer=False, prior=res)
-    if options.start == "auto" and dual:
+    if options.start == "auto" and (_same_nlp(guess, tr) or _transferable(guess, tr)):
         res = _run_direct(problem, options, guess, t_start)
         if res.success:
             return res
@@ -172,7 +174,7 @@ def _start_point(problem, options, tr, tau, lbx, ubx, guess, transfer=True):
     if transfer and _transferable(guess, tr):
         lam = mesh_transfer.transfer(guess.solution.torque, tr)
         if lam is not None:
-            return np.clip(w0, lbx, ubx), lam[0], lam[1], "mesh transfer (primal + dual)"
+            return np.clip(w0, lbx, ubx), lam[0], lam[1], CARRIED
     start = "primal from guess" if guess is not None else "neutral guess"
     return w0, None, None, start
 
