@@ -120,7 +120,7 @@ def fill_from_logs(df: pd.DataFrame, directory: str | Path) -> pd.DataFrame:
     are missing (a table written before the columns existed); rows without a readable log
     stay as they are."""
     from gaitbench.logs import LogError, read
-    from gaitbench.problems.evaluator import feasible
+    from gaitbench.problems.evaluator import feasible, worst_family
 
     df = df.copy()
     for i, row in df.iterrows():
@@ -135,9 +135,7 @@ def fill_from_logs(df: pd.DataFrame, directory: str | Path) -> pd.DataFrame:
         if not isinstance(families, dict):
             continue
         if pd.isna(row["worst_constraint"]):
-            worst = max(families, key=lambda k: families[k] or 0.0, default="")
-            df.loc[i, "worst_constraint"] = (
-                worst if worst and (families[worst] or 0) > 0 else "")
+            df.loc[i, "worst_constraint"] = worst_family(families)
         if pd.isna(row["feasible"]):
             df.loc[i, "feasible"] = feasible(families, record.get("dyn_consistency"))
     return df

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from gaitbench.problems.evaluator import feasible
+from gaitbench.problems.evaluator import feasible, worst_family
 
 from .errors import ResultsFileError
 
@@ -142,9 +142,7 @@ def make_row(
         for key in ("energy_J", "cost", "cost_penalized", "max_violation", "dyn_consistency",
                     "min_N_A", "min_N_B", "mean_speed_kmh", "single_support_pct"):
             row[key] = _num(getattr(ev, key, math.nan))
-        worst = max((ev.violations or {}).items(), key=lambda kv: _num(kv[1]),
-                    default=("", 0.0))
-        row["worst_constraint"] = worst[0] if _num(worst[1]) > 0 else ""
+        row["worst_constraint"] = worst_family(ev.violations or {})
         row["feasible"] = feasible(ev.violations or {}, ev.dyn_consistency)
         peaks = [abs(_num(v)) for v in (ev.peak_torque or ())]
         row["peak_torque"] = max(peaks) if peaks else math.nan

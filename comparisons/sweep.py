@@ -82,7 +82,7 @@ def solve_band(band: Band, stream: TextIO | None = None) -> list[dict]:
     solve_s (s), warm_from, message."""
     from gaitbench.methods import solve
     from gaitbench.problems import Problem
-    from gaitbench.problems.evaluator import feasible
+    from gaitbench.problems.evaluator import feasible, worst_family
 
     label = parse_label(band.label)
     options = build_options(label)
@@ -103,13 +103,11 @@ def solve_band(band: Band, stream: TextIO | None = None) -> list[dict]:
             problem = Problem(dataclasses.replace(band.base, **changes))
             res = solve(problem, label.method, options, solved.get(warm))
             ev = res.evaluation
-            worst = max((ev.violations or {}).items(), key=lambda kv: kv[1],
-                        default=("", 0.0)) if ev else ("", 0.0)
             row.update(success=bool(res.success), status=res.status,
                        feasible=feasible(ev.violations or {}, ev.dyn_consistency) if ev else None,
                        energy_J=ev.energy_J if ev else math.nan,
                        max_violation=ev.max_violation if ev else math.nan,
-                       worst_constraint=worst[0] if worst[1] > 0 else "",
+                       worst_constraint=worst_family(ev.violations) if ev else "",
                        solve_s=res.stats.get("solve_s", math.nan),
                        warm_from="" if warm is None else
                        f"L{lengths[warm[0]]:.3f}_T{durations[warm[1]]:.3f}")

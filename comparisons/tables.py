@@ -9,7 +9,8 @@ set the largest value).
 
 Two verdicts are kept apart everywhere: ``success`` (the solver's own convergence test) and
 ``feasible`` (the common evaluator's: every constraint within
-``problems.evaluator.FEASIBILITY_TOL`` on the fine grid). A method that converges on the
+``problems.evaluator.FEASIBILITY_TOL`` on the fine grid and the dynamic consistency
+within ``DYNAMICS_TOL``). A method that converges on the
 paper's penalised problem can be infeasible (its foot pulls on the ground), and a coarse
 mesh can converge on its nodes and violate a constraint between them.
 """

@@ -87,6 +87,14 @@ def infeasibilities(violations: dict[str, float], dyn_consistency: float
     return out
 
 
+def worst_family(violations: dict[str, float]) -> str:
+    """The constraint family of the largest violation ('' when every one is met or the
+    values are missing)."""
+    values = {k: _float(v) for k, v in (violations or {}).items()}
+    values = {k: v for k, v in values.items() if v > 0}  # NaN compares False: dropped
+    return max(values, key=values.get) if values else ""
+
+
 def feasible(violations: dict[str, float], dyn_consistency: float) -> bool:
     """Whether the motion passes every check of ``infeasibilities``."""
     return not infeasibilities(violations, dyn_consistency)
