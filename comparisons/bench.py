@@ -119,14 +119,11 @@ def bench_figure(ok: pd.DataFrame, sizes: list[int], schemes: list[str], title: 
 
 
 def provenance(scenario: str, formulation: str) -> dict[str, str]:
-    """Columns that name what produced a bench table: scenario, formulation, date and
-    ``environment()`` (cpu, versions, commit)."""
-    import datetime as dt
+    """Columns that name what produced a bench table: scenario, formulation and
+    ``environment.stamp()`` (date, cpu, versions, commit)."""
+    from .environment import stamp
 
-    from .environment import environment
-
-    return {"scenario": scenario, "formulation": formulation,
-            "date": dt.datetime.now().strftime("%Y-%m-%d %H:%M"), **environment()}
+    return {"scenario": scenario, "formulation": formulation, **stamp()}
 
 
 def bench_command(args, stream: TextIO) -> int:

@@ -36,3 +36,11 @@ def environment() -> dict[str, str]:
         "versions": " ".join(versions),
         "commit": _commit(),
     }
+
+
+def stamp() -> dict[str, str]:
+    """``environment()`` with the local date and time (YYYY-MM-DD HH:MM): the columns that
+    say what produced a sweep or bench table."""
+    import datetime as dt
+
+    return {"date": dt.datetime.now().strftime("%Y-%m-%d %H:%M"), **environment()}

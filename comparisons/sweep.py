@@ -191,15 +191,12 @@ def _map(df: pd.DataFrame, column: str, title: str, cmap: str, limits=(None, Non
 
 
 def with_provenance(df: pd.DataFrame, scenario: str, label: str) -> pd.DataFrame:
-    """``df`` with the base scenario, the method label (with its overrides), the date and
-    ``environment()`` (cpu, versions, commit) as columns, so that a sweep.csv names what
-    produced it."""
-    import datetime as dt
+    """``df`` with the base scenario, the method label (with its overrides) and
+    ``environment.stamp()`` (date, cpu, versions, commit) as columns, so that a sweep.csv
+    names what produced it."""
+    from .environment import stamp
 
-    from .environment import environment
-
-    return df.assign(scenario=scenario, method=label,
-                     date=dt.datetime.now().strftime("%Y-%m-%d %H:%M"), **environment())
+    return df.assign(scenario=scenario, method=label, **stamp())
 
 
 def sweep_command(args, stream: TextIO) -> int:
