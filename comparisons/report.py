@@ -81,8 +81,10 @@ COLUMN_UNITS = {
                 "on the fine grid and dyn_consistency within 1 mm (yes / no)",
     "energy_J": "E = integral of sum |dq_i Q_i| dt (J); a failed run's is its last iterate's",
     "dE_pct": "(E - E_paper) / E_paper (%), converged runs only",
-    "mean_speed_kmh": "mean hip speed over the swing (km/h)",
-    "single_support_pct": "hip travel over the step length (%)",
+    "mean_speed_kmh": "mean hip speed over the swing (km/h), computed from the motion; "
+                      "the scenario's mean speed places q1 at both ends, so it matches "
+                      "the paper's by construction (docs/choices.md)",
+    "single_support_pct": "hip travel over the step length (%), by construction too",
     "max_violation": "largest violation on the fine grid, in the unit of worst_constraint: "
                      "end_state rad or rad/s, joint_bounds rad, clearance m, torque_box "
                      "fraction of Q_max, contact_A / contact_B N",
