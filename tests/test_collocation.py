@@ -252,3 +252,19 @@ def test_walks_in_step_length_and_obstacle_height_reuse_each_solution():
     assert max(r.stats["iterations"] for r in heights[1:]) < heights[0].stats["iterations"]
     J = [r.stats["objective"] for r in heights]
     assert J == sorted(J, reverse=True)  # a lower bump costs less on this branch
+
+
+@pytest.mark.parametrize(("source", "target"), [("hermite-simpson", "lgr"),
+                                                ("trapezoidal", "hermite-simpson")])
+def test_multipliers_are_carried_across_schemes(source, target):
+    """Another scheme on the same N: the costate rows of one scheme seed those of the other
+    (LGR's Radau rows, Hermite-Simpson's Simpson row). Measured (table1 hard, N = 100):
+    HS -> LGR 4 IPOPT iterations against 111 cold, trapezoidal -> HS 16 against 26."""
+    problem = paper_problem("table1")
+    first = run(problem, CollocationOptions(formulation="hard", scheme=source))
+    carried = run(problem, CollocationOptions(formulation="hard", scheme=target), first)
+    cold = run(problem, CollocationOptions(formulation="hard", scheme=target,
+                                           warm_start=False))
+    assert first.success and carried.success and cold.success
+    assert carried.stats["start"] == "mesh transfer (primal + dual)"
+    assert carried.stats["iterations"] < cold.stats["iterations"]
