@@ -85,10 +85,10 @@ def feasibility(log: RunLog) -> str:
 
 def _iterations(log: RunLog) -> str:
     """The ``iterations`` stat, with the number of /solver/iteration messages when they
-    differ: collocation logs IPOPT's iteration 0 of each of its solves too (a 'solve'
-    column numbers them: table1 hard HS N=20, 61 iterations in a 45 + 16 homotopy, 63
-    rows), and a PMP path following counts corrector iterations but logs one row per
-    step."""
+    differ: collocation logs IPOPT's iteration 0 of each of its solves too, and the
+    iterations of IPOPT's restoration phase (a 'solve' column numbers the solves: table1
+    hard HS N=20, 61 iterations in a 45 + 16 homotopy, 63 rows), and a PMP path
+    following counts corrector iterations but logs one row per step."""
     its = log.run.get("iterations")
     df = log.topics.get("/solver/iteration")
     logged = 0 if df is None else len(df)
@@ -97,7 +97,7 @@ def _iterations(log: RunLog) -> str:
     solves = ""
     if df is not None and "solve" in df and df["solve"].notna().any():
         n = int(df["solve"].nunique())
-        solves = f"; {n} solve(s), each with its iteration 0"
+        solves = f"; {n} solve(s), each with its iteration 0 and any restoration steps"
     return f"{_fmt(its)} ({logged} logged on /solver/iteration{solves})"
 
 

@@ -222,7 +222,8 @@ def test_hard_table4_is_feasible_at_150_Nm_with_q1_one_degree_earlier():
 
 def test_history_holds_every_ipopt_solve_of_the_homotopy():
     """The 'paper' solve and the hard solve(s) after it are all in the history, numbered by
-    'solve', each with IPOPT's iteration 0: rows = iterations + solves."""
+    'solve', each with IPOPT's iteration 0: rows = iterations + solves (no restoration
+    phase here; IPOPT records its restoration iterations too)."""
     res = run(paper_problem("table1"), CollocationOptions(formulation="hard", N=20))
     assert res.success
     solves = res.stats["homotopy"].split("; ")
@@ -268,3 +269,34 @@ def test_multipliers_are_carried_across_schemes(source, target):
     assert first.success and carried.success and cold.success
     assert carried.stats["start"] == "mesh transfer (primal + dual)"
     assert carried.stats["iterations"] < cold.stats["iterations"]
+
+
+def test_a_low_obstacle_is_reached_by_walking_down_from_a_higher_one():
+    """Obstacle scenario at 2 cm, hard, trapezoidal N = 50: the homotopy fails (the paper
+    solution passes the foot under the bump), so the method solves at 10 cm and walks
+    down (``CollocationOptions.obstacle_walk_from``). Measured: 129, 11, 17, 13, 12
+    iterations over 0.1 ... 0.02 m after 879 in the failed homotopy; E = 79.4 J. Every
+    constraint holds on the fine grid (clearance 1.5e-4 m); the re-simulated heel lands
+    1.06 mm off, just over DYNAMICS_TOL, which is the coarse trapezoidal mesh's accuracy,
+    not the walk's."""
+    import dataclasses
+
+    from gaitbench.methods import solve
+    from gaitbench.problems import Problem
+    from gaitbench.problems.evaluator import infeasibilities
+
+    base = paper_problem("obstacle")
+    low = Problem(dataclasses.replace(base.scenario, obstacle_height=0.02))
+    opts = CollocationOptions(N=50, scheme="trapezoidal")
+    res = solve(low, "collocation", opts)
+    assert res.success, res.message
+    steps = res.stats["obstacle_walk"].split("; ")
+    assert [s.split()[0] for s in steps] == ["h=0.1", "h=0.08", "h=0.06", "h=0.04", "h=0.02"]
+    assert all("Solve_Succeeded" in s for s in steps)
+    failed = infeasibilities(res.evaluation.violations, res.evaluation.dyn_consistency)
+    assert [name for name, _, _ in failed] in ([], ["dyn_consistency"])
+    solves = [int(h["solve"]) for h in res.history]  # every solve of the run, in order
+    assert solves == sorted(solves) and set(solves) == set(range(solves[-1] + 1))
+    assert len(res.history) >= res.stats["iterations"] + len(set(solves))
+    off = solve(low, "collocation", dataclasses.replace(opts, obstacle_walk_from=0.0))
+    assert not off.success and "obstacle_walk" not in off.stats

@@ -134,12 +134,60 @@ def run(problem: Problem, options: CollocationOptions, guess: SolveResult | None
         if res.success or res.stats["start"] != CARRIED:
             return res
         return _run_direct(problem, options, guess, t_start, transfer=False, prior=res)
+    prior = None
     if options.start == "auto" and (_same_nlp(guess, tr) or _transferable(guess, tr)):
-        res = _run_direct(problem, options, guess, t_start)
-        if res.success:
-            return res
-        return homotopy(problem, options, guess, t_start, prior=res)
-    return homotopy(problem, options, guess, t_start)
+        prior = _run_direct(problem, options, guess, t_start)
+        if prior.success:
+            return prior
+    res = homotopy(problem, options, guess, t_start, prior=prior)
+    if res.success or not 0.0 < problem.scenario.obstacle_height < options.obstacle_walk_from:
+        return res
+    return _obstacle_walk(problem, options, res, t_start)
+
+
+OBSTACLE_WALK_STEP = 0.02
+"""Largest change of the obstacle height (m) between two solves of ``_obstacle_walk``."""
+
+
+def _obstacle_walk(problem: Problem, options: CollocationOptions, failed: SolveResult,
+                   t_start: float) -> SolveResult:
+    """``CollocationOptions.obstacle_walk_from``: the hard problem at that height (its own
+    homotopy), then walked down to the scenario's obstacle, each solve from the last. The
+    result is the last solve's, with every solve of the run (the failed homotopy first)
+    counted in its iterations, solve time and history; if the walk fails, ``failed`` with
+    the walk's cost added and the height it stopped at in its message."""
+    top, low = options.obstacle_walk_from, problem.scenario.obstacle_height
+    heights = np.linspace(top, low, max(1, math.ceil((top - low) / OBSTACLE_WALK_STEP)) + 1)
+
+    def at(h):
+        return problem if h == heights[-1] else type(problem)(
+            replace(problem.scenario, obstacle_height=float(h)))
+
+    runs, log = [failed], []
+    prev = None
+    for k, h in enumerate(heights):
+        res = (homotopy(at(h), options) if k == 0
+               else _run_direct(at(h), options, prev, time.perf_counter()))
+        runs.append(res)
+        log.append(f"h={h:.3g} {res.status} {res.stats['iterations']} it")
+        if not res.success:
+            break
+        prev = res
+    last = runs[-1] if runs[-1].success and len(runs) == len(heights) + 1 else failed
+    history, offset = [], 0
+    for r in runs:
+        for row in r.history:
+            history.append({**row, "iter": float(len(history)),
+                            "solve": float(offset + int(row.get("solve", 0)))})
+        offset = 1 + max((int(h["solve"]) for h in history), default=-1)
+    stats = {**last.stats,
+             "iterations": sum(int(r.stats["iterations"]) for r in runs),
+             "solve_s": sum(float(r.stats["solve_s"]) for r in runs),
+             "total_s": time.perf_counter() - t_start,
+             "obstacle_walk": "; ".join(log)}
+    message = last.message if last is not failed else (
+        f"{failed.message}; obstacle walk from {top:g} m stopped: {log[-1]}")
+    return replace(last, stats=stats, history=history, message=message)
 
 
 def _same_nlp(guess, tr) -> bool:
@@ -282,7 +330,8 @@ def _result(problem, options, tr: Transcription, tau_f, tau, outs: list[IpoptOut
     homotopy's 'paper' solve, a failed first attempt).
 
     History rows: IPOPT's per-iteration record of every solve in order, iteration 0 of
-    each included (so a solve of k iterations gives k + 1 rows), ``iter`` counting rows
+    each included (a solve of k iterations gives k + 1 rows, more when IPOPT entered its
+    restoration phase, whose iterations it records too), ``iter`` counting rows
     and ``solve`` numbering the IPOPT calls (0 first; ``stats['homotopy']`` says what
     each was)."""
     out = outs[-1]

@@ -56,6 +56,15 @@ class CollocationOptions:
     20 + 6; table2 34 + 23 vs 34 + 126; obstacle 59 + 23 vs 59 + 62; table5 17 + 98 vs
     17 + 197, and there a lower optimum (J 0.2772 vs 0.3034). On table3/table4 the direct
     attempt fails and the walk runs after it (it fails too, at s ~ 0.09)."""
+    obstacle_walk_from: float = 0.1
+    """'homotopy' start on a scenario with an obstacle lower than this height (m): when the
+    homotopy fails, the hard problem is solved at this height first (its own homotopy) and
+    walked down to the scenario's in steps of at most 2 cm, each solve from the last with
+    its multipliers (``continuation.obstacle_height_walk``); 0 turns it off. A low bump
+    defeats the homotopy: the 'paper' solution passes the foot under it, and from there
+    the hard problem cannot lift the foot over (obstacle scenario, trapezoidal N = 50:
+    cold solves at 0.01 and 0.02 m fail; walked down from 0.1 m, 0.08 ... 0.01 m solve in
+    10-17 iterations each). It changes nothing where the homotopy succeeds."""
     warm_start: bool = True
     """Start from ``guess`` when one is given: its primal trajectory, and its IPOPT
     multipliers too when it was solved by collocation in the same formulation and model
@@ -99,6 +108,10 @@ class CollocationOptions:
             raise CollocationOptionsError(
                 f"CollocationOptions.scheme = {self.scheme!r}; allowed: {get_args(Scheme)}"
             )
+        if not (math.isfinite(self.obstacle_walk_from) and self.obstacle_walk_from >= 0):
+            raise CollocationOptionsError(
+                f"CollocationOptions.obstacle_walk_from = {self.obstacle_walk_from!r}; need a "
+                "finite height >= 0 (m)")
         if not isinstance(self.N, int) or self.N < 2:
             raise CollocationOptionsError(f"CollocationOptions.N = {self.N!r}; need an int >= 2")
         if not isinstance(self.degree, int) or not 1 <= self.degree <= 9:
