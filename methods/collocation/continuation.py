@@ -64,7 +64,7 @@ def obstacle_height_walk(
     0.06, 0.04, 0.02, 0.01 m solves every height in 77 (cold), 16, 14, 14, 17, 10 IPOPT
     iterations (J 0.1208 down to 0.0656), while the walk up from flat ground fails at
     0.02 m: the flat optimum moves the foot below 2 cm at mid-swing, and from there the
-    low bump is a local infeasibility (cold solves at 0.01 and 0.02 m fail too, and the
+    low bump is a local infeasibility (the homotopy alone fails at 0.01 and 0.02 m, and the
     penalised formulation converges there with the foot under the bump, J 0.58 and
     1.98)."""
     return continuation(

@@ -63,8 +63,8 @@ class CollocationOptions:
     its multipliers (``continuation.obstacle_height_walk``); 0 turns it off. A low bump
     defeats the homotopy: the 'paper' solution passes the foot under it, and from there
     the hard problem cannot lift the foot over (obstacle scenario, trapezoidal N = 50:
-    cold solves at 0.01 and 0.02 m fail; walked down from 0.1 m, 0.08 ... 0.01 m solve in
-    10-17 iterations each). It changes nothing where the homotopy succeeds."""
+    the homotopy alone fails at 0.01 and 0.02 m; walked down from 0.1 m, 0.08 ... 0.01 m
+    solve in 10-17 iterations each). It changes nothing where the homotopy succeeds."""
     warm_start: bool = True
     """Start from ``guess`` when one is given: its primal trajectory, and its IPOPT
     multipliers too when it was solved by collocation in the same formulation and model
