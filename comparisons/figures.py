@@ -261,11 +261,13 @@ def torque_limits(logs: dict[str, Run]) -> dict[str, float]:
 def costate_panels(logs: dict[str, Run]) -> list[tuple[str, str]]:
     """(w_i column, title): w_1..w_n conjugate to the angles q_a, w_n+1..w_2n to the
     momenta p_a (eq. 37; the control law (39) reads the latter)."""
+    from gaitbench.logs.inspect import costate_columns
+
     active = _active(logs)
-    n = len(active)
-    return ([(f"w_{i + 1}", f"w_q{j} (angle of joint {j})") for i, j in enumerate(active)]
-            + [(f"w_{n + i + 1}", f"w_p{j} (momentum of joint {j})")
-               for i, j in enumerate(active)])
+    names = costate_columns(active)
+    kinds = ["angle"] * len(active) + ["momentum"] * len(active)
+    return [(f"w_{i + 1}", f"{name} ({kind} of joint {name[3:]})")
+            for i, (name, kind) in enumerate(zip(names, kinds, strict=True))]
 
 
 def cost_vs_runtime(df: pd.DataFrame):

@@ -47,31 +47,17 @@ def source_layout(src: SchemeInterpolant, target: Layout) -> Layout | None:
     return L
 
 
-def _point_weights(table, N: int) -> np.ndarray:
-    """(K,) h-free quadrature weight of each point (shared end points summed), times 1/N."""
-    m = table.m
-    qw = np.zeros(N * m + 1)
-    for k in range(N):
-        qw[k * m : k * m + m + 1] += table.weights
-    return qw / N
-
-
-def _point_times(table, N: int) -> np.ndarray:
-    """(K,) normalised times t / T of the points."""
-    local = np.asarray(table.c[:-1], dtype=float)
-    return np.append(((np.arange(N)[:, None] + local[None, :]) / N).ravel(), 1.0)
+def _columns(s_new, s_old, A: np.ndarray) -> np.ndarray:
+    """Each column of A (at times s_old) linearly interpolated at s_new."""
+    return np.column_stack([np.interp(s_new, s_old, A[:, i]) for i in range(A.shape[1])]) \
+        if A.shape[1] else np.zeros((len(s_new), 0))
 
 
 def _resample_points(A: np.ndarray, s_old, w_old, s_new, w_new) -> np.ndarray:
     """Point multipliers (K, n): density A / w interpolated in time, times the new weights.
     Points of zero weight carry no density (they are left out as sources and get 0)."""
-    if A.shape[1] == 0:
-        return np.zeros((len(s_new), 0))
     keep = w_old > 0
-    dens = A[keep] / w_old[keep, None]
-    out = np.column_stack([np.interp(s_new, s_old[keep], dens[:, i])
-                           for i in range(A.shape[1])])
-    return out * w_new[:, None]
+    return _columns(s_new, s_old[keep], A[keep] / w_old[keep, None]) * w_new[:, None]
 
 
 def transfer(src: SchemeInterpolant, tr: Transcription) -> tuple[np.ndarray, np.ndarray] | None:
@@ -84,8 +70,9 @@ def transfer(src: SchemeInterpolant, tr: Transcription) -> tuple[np.ndarray, np.
     t_old, t_new = src.table, tr.table
     lam_g = np.asarray(src.lam_g, dtype=float).ravel()
     lam_x = np.asarray(src.lam_x, dtype=float).ravel()
-    s_old, s_new = _point_times(t_old, S.N), _point_times(t_new, L.N)
-    w_old, w_new = _point_weights(t_old, S.N), _point_weights(t_new, L.N)
+    # times t / T and quadrature weights in units of T (h = T / N) of both meshes' points
+    s_old, s_new = t_old.point_times(S.N) / S.N, t_new.point_times(L.N) / L.N
+    w_old, w_new = t_old.point_weights(S.N) / S.N, t_new.point_weights(L.N) / L.N
 
     rows_old = S.defect_multipliers(lam_g)
     ts, ws = [], []
@@ -96,21 +83,17 @@ def transfer(src: SchemeInterpolant, tr: Transcription) -> tuple[np.ndarray, np.
     order = np.argsort(ts, kind="stable")
     ts, ws = ts[order], ws[order]
 
-    def costate_at(s):
-        return np.column_stack([np.interp(s, ts, ws[:, i]) for i in range(L.nx)])
-
     costate_new = {r: (at, scale) for r, at, scale in t_new.costate_rows}
     same_scheme = t_old.name == t_new.name and S.rows == L.rows
     out = []
     for r in range(L.rows):
         if r in costate_new:
             at, scale = costate_new[r]
-            rows = costate_at((np.arange(L.N) + at) / L.N) * scale
+            rows = _columns((np.arange(L.N) + at) / L.N, ts, ws) * scale
         elif same_scheme:
             mid_old = (np.arange(S.N) + 0.5) / S.N
             mid_new = (np.arange(L.N) + 0.5) / L.N
-            rows = np.column_stack([np.interp(mid_new, mid_old, rows_old[r][:, i])
-                                    for i in range(L.nx)]) * (S.N / L.N)
+            rows = _columns(mid_new, mid_old, rows_old[r]) * (S.N / L.N)
         else:
             rows = np.zeros((L.N, L.nx))
         out.append(rows.ravel())

@@ -174,12 +174,7 @@ def _obstacle_walk(problem: Problem, options: CollocationOptions, failed: SolveR
             break
         prev = res
     last = runs[-1] if runs[-1].success and len(runs) == len(heights) + 1 else failed
-    history, offset = [], 0
-    for r in runs:
-        for row in r.history:
-            history.append({**row, "iter": float(len(history)),
-                            "solve": float(offset + int(row.get("solve", 0)))})
-        offset = 1 + max((int(h["solve"]) for h in history), default=-1)
+    history = _chain_history([r.history for r in runs])
     stats = {**last.stats,
              "iterations": sum(int(r.stats["iterations"]) for r in runs),
              "solve_s": sum(float(r.stats["solve_s"]) for r in runs),
@@ -322,6 +317,18 @@ def homotopy(problem: Problem, options: CollocationOptions, guess: SolveResult |
     return res
 
 
+def _chain_history(parts: list[list[dict]]) -> list[dict]:
+    """Histories of consecutive solves as one: ``iter`` counts the rows, ``solve`` numbers
+    the IPOPT calls across the parts (each part's own numbering shifted past the last)."""
+    history, offset = [], 0
+    for part in parts:
+        for row in part:
+            history.append({**row, "iter": float(len(history)),
+                            "solve": float(offset + int(row.get("solve", 0)))})
+        offset = 1 + max((int(h["solve"]) for h in history), default=-1)
+    return history
+
+
 def _result(problem, options, tr: Transcription, tau_f, tau, outs: list[IpoptOutcome],
             setup_s, built, start, t_start, extra_iterations=0, extra_solve_s=0.0,
             extra_history=()) -> SolveResult:
@@ -348,18 +355,14 @@ def _result(problem, options, tr: Transcription, tau_f, tau, outs: list[IpoptOut
     tw, w = tr.costate(tau_f, out.lam_x, out.lam_g)
     costate = Costate(t=tw * Tb, w=w, source="multipliers")
     st = out.stats
-    history = [dict(row) for row in extra_history]
-    for k, row in enumerate(history):
-        row["iter"] = float(k)
-    first = 1 + max((int(r.get("solve", 0)) for r in history), default=-1)
+    own = []
     for n, o in enumerate(outs):
         its = o.stats.get("iterations", {})
         keys = [k for k in ("obj", "inf_pr", "inf_du", "mu", "alpha_pr", "alpha_du") if k in its]
-        history += [
-            {"iter": float(len(history) + i), "solve": float(first + n),
-             **{("objective" if k == "obj" else k): float(its[k][i]) for k in keys}}
-            for i in range(len(its.get("obj", [])))
-        ]
+        own += [{"solve": float(n),
+                 **{("objective" if k == "obj" else k): float(its[k][i]) for k in keys}}
+                for i in range(len(its.get("obj", [])))]
+    history = _chain_history([list(extra_history), own])
     last = history[-1] if history else {}
     status = str(st.get("return_status", "unknown"))
     fresh = built or tr.built_at >= t_start

@@ -48,6 +48,20 @@ class SchemeTable:
         """Points per interval not shared with the next interval."""
         return len(self.c) - 1
 
+    def point_weights(self, N: int) -> np.ndarray:
+        """(N m + 1,) quadrature weight of each point of an N-interval mesh, in units of h
+        (a point shared by two intervals gets both weights)."""
+        m = self.m
+        qw = np.zeros(N * m + 1)
+        for k in range(N):
+            qw[k * m : k * m + m + 1] += self.weights
+        return qw
+
+    def point_times(self, N: int) -> np.ndarray:
+        """(N m + 1,) times of the points of an N-interval mesh, in units of h (0 .. N)."""
+        local = np.asarray(self.c[:-1], dtype=float)
+        return np.append((np.arange(N)[:, None] + local[None, :]).ravel(), float(N))
+
 
 def _lagrange_basis(nodes: np.ndarray) -> tuple[np.poly1d, ...]:
     return _basis_of(tuple(float(c) for c in nodes))

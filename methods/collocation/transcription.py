@@ -169,9 +169,7 @@ class Transcription:
                 if table.B[r, j] != 0.0:
                     d = d - h * table.B[r, j] * cols(F, j)
             defects.append(ca.vec(d))
-        qw = np.zeros(K)
-        for k in range(N):
-            qw[k * m : k * m + m + 1] += table.weights
+        qw = table.point_weights(N)
         self._qw = qw
         J = h * ca.mtimes(Lc, ca.DM(qw))
         g = [*defects, ca.vec(ALG), ca.vec(G)]
@@ -267,11 +265,9 @@ class Transcription:
 
     def times(self, tau_f: float) -> np.ndarray:
         """(K,) reduced times of the points."""
-        N, m = self.layout.N, self.layout.m
-        h = tau_f / N
-        local = self.table.c[:m]
-        t = (np.arange(N)[:, None] + local[None, :]).ravel() * h
-        return np.append(t, tau_f)
+        t = self.table.point_times(self.layout.N) * (tau_f / self.layout.N)
+        t[-1] = tau_f
+        return t
 
     def bounds(self, x_start, x_end, x_lb=None, x_ub=None) -> tuple[np.ndarray, np.ndarray]:
         """lbx, ubx: exact end states, control box, optional state bounds."""
