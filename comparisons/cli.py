@@ -73,8 +73,9 @@ def _add_run(sub) -> None:
         description="Solve every scenario x method of a suite, write one MCAP log per run and "
         "one row per run to DIR/results.csv (and results.parquet). Finished runs are skipped, "
         "so an interrupted suite resumes where it stopped; a failing run is a row. A run is "
-        "done again when its scenario has changed since (edited file) or its log is missing "
-        "or damaged; a damaged results.csv is refused, not rewritten.",
+        "done again when its scenario has changed since (edited file), when the code or package "
+        "versions it depends on have (its problem, method and guess's method), or when its log "
+        "is missing or damaged; a damaged results.csv is refused, not rewritten.",
         epilog=f"suites:\n{suites}\n\nmethod labels (LABEL or LABEL:key=value,...):\n{labels}"
         "\n\nexamples:\n"
         "  gaitbench run                 the paper suite: 36 runs, 16-20 min in one process\n"

@@ -15,6 +15,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
+from .code_digest import label_digest
 from .environment import environment
 from .results import make_row, run_id
 from .specs import MethodLabel
@@ -140,14 +141,17 @@ def run_job(job: Job) -> list[dict[str, Any]]:
     """
     from gaitbench.methods import solve
 
-    from .specs import build_options
+    from .specs import SPECS, build_options
 
     env = environment()
+    lookup = SPECS | {lab.label: lab for lab in job.labels}
+    code = {lab.label: label_digest(lab.label, lookup) for lab in job.labels}
     try:
         problem = _problem(job.scenario_ref)
     except Exception as exc:
         msg = f"{type(exc).__name__}: {exc}"
         return [make_row(job.scenario, lab, status="error", message=msg, env=env)
+                | {"code_digest": code[lab.label]}
                 for lab in job.labels if lab.label in job.record]
     paper, digest = problem.scenario.paper, problem.scenario.digest()
     results: dict[str, Any] = {}
@@ -182,5 +186,6 @@ def run_job(job: Job) -> list[dict[str, Any]]:
             if note:
                 row["message"] = f"{row['message']} [{note}]" if row["message"] else note
         row["scenario_hash"] = digest
+        row["code_digest"] = code[lab.label]
         rows.append(row)
     return rows

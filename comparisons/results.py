@@ -59,6 +59,7 @@ COLUMNS: dict[str, str] = {
     "cpu": "string",
     "versions": "string",
     "commit": "string",
+    "code_digest": "string",
 }
 """Column -> pandas dtype. scenario_hash is ``Scenario.digest()`` of the scenario run (empty
 when it could not be read); method is the suite label, solver the registry name;
@@ -70,7 +71,9 @@ the same job or read back from its log (its time is not in this row's); feasible
 is the evaluator's verdict on the motion (every constraint family within
 ``problems.evaluator.FEASIBILITY_TOL`` on the fine grid and dyn_consistency within
 ``DYNAMICS_TOL``, 1 mm; empty without an evaluation),
-separate from success (the solver's own convergence test).
+separate from success (the solver's own convergence test); code_digest is
+``comparisons.code_digest.label_digest`` of the code and package versions that computed the
+row (a rerun does a run again when it differs).
 
 Units: energy_J J; mean_speed_kmh km/h; single_support_pct %; cost, cost_penalized
 adimensional (eqs. 30-32); max_violation in the unit of worst_constraint's family (end_state

@@ -3,8 +3,10 @@
 The table is rewritten (atomically) by this process after every finished job, so Ctrl-C or
 a kill leaves every finished run in it, and a rerun skips them. A row counts as finished
 only while it still stands for its run: its scenario's digest (``Scenario.digest``) equals
-that of the scenario now selected, and its MCAP log, when it names one, is there and reads
-back; otherwise the run is done again and says why. Jobs run in this process
+that of the scenario now selected, the digest of the code that computed it
+(``code_digest``: the problem, the method and its guesses' methods, the package versions)
+equals that of the code now installed, and its MCAP log, when it names one, is there and
+reads back; otherwise the run is done again and says why. Jobs run in this process
 (--jobs 1), in local worker processes (--jobs N) or on a Dask cluster (--executor dask).
 """
 
@@ -16,6 +18,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TextIO
 
+from .code_digest import label_digest
 from .errors import UsageError
 from .executors import check, stream
 from .jobs import Job, plan_jobs, run_job
@@ -106,27 +109,47 @@ def execute(
     return rows
 
 
+def _chain(label: str, lookup: dict[str, MethodLabel]) -> list[str]:
+    """``label`` and the labels its guess comes from, in order."""
+    out = [label]
+    while lookup[out[-1]].guess_from and lookup[out[-1]].guess_from not in out:
+        out.append(lookup[out[-1]].guess_from)
+    return out
+
+
 def finished_runs(finished, out: Path, digests: dict[str, str], wanted: set[str],
-                  note: TextIO) -> tuple[set[str], dict[str, str]]:
+                  note: TextIO, code: dict[str, str] | None = None
+                  ) -> tuple[set[str], dict[str, str]]:
     """(run ids to skip, run id -> log path) from the rows of ``finished``.
 
     A row of a selected scenario is finished only when its scenario_hash equals
-    ``digests[scenario]`` and its log (if the row names one) passes ``logs.check``; the
+    ``digests[scenario]``, its code_digest equals ``code[method label]`` (labels not in
+    ``code`` are not checked) and its log (if the row names one) passes ``logs.check``; the
     others are run again (as a row when their run id is in ``wanted``, which says so on
     ``note``; else only if a wanted run takes its guess from them). Rows of other scenarios
     are left alone.
     """
     from gaitbench.logs import LogError, check
 
+    code = code or {}
     done, logs = set(), {}
-    for rid, name, digest, log in zip(finished["run_id"], finished["scenario"],
-                                      finished["scenario_hash"], finished["log"], strict=True):
+    for rid, name, digest, log, label, made_by, commit in zip(
+            finished["run_id"], finished["scenario"], finished["scenario_hash"],
+            finished["log"], finished["method"], finished["code_digest"], finished["commit"],
+            strict=True):
         if not isinstance(rid, str):
             continue
         why = ""
         if isinstance(name, str) and name in digests and digest != digests[name]:
             why = ("its scenario has changed since" if isinstance(digest, str) and digest
                    else "it has no scenario digest (an older results table)")
+        elif isinstance(label, str) and label in code and not (isinstance(made_by, str)
+                                                                and made_by == code[label]):
+            at = f" (it was run at commit {commit})" if isinstance(commit, str) and commit \
+                else ""
+            why = (f"the code or package versions it depends on have changed since{at}"
+                   if isinstance(made_by, str) and made_by
+                   else "it has no code digest (an older results table)")
         elif isinstance(log, str) and log:
             try:
                 check(out / log)
@@ -156,8 +179,11 @@ def run_suite(args, out_stream: TextIO | None = None, err: TextIO | None = None)
     finished = df if args.retry_failed is False else df[df["success"].fillna(False)]
     scen = [(ref, sc.name) for ref, sc in sel.scenarios]
     wanted = {run_id(name, lab.label) for _, name in scen for lab in labels}
+    lookup = SPECS | {lab.label: lab for lab in labels}
     done, logs = finished_runs(finished, out, {sc.name: sc.digest() for _, sc in sel.scenarios},
-                               wanted, out_stream)
+                               wanted, out_stream,
+                               {name: label_digest(name, lookup) for lab in labels
+                                for name in _chain(lab.label, lookup)})
     jobs = plan_jobs(scen, labels, str(out), done, SPECS | {lab.label: lab for lab in labels},
                      logs)
     total = sum(len(j.record) for j in jobs)

@@ -145,6 +145,35 @@ def test_an_edited_scenario_file_is_run_again_not_taken_as_finished(fake, tmp_pa
     assert main(args) == 0 and CALLS == []  # and now it is finished
 
 
+@pytest.mark.parametrize(("recorded", "why"), [
+    ("0123456789ab", "the code or package versions it depends on have changed since "
+                     "(it was run at commit abc1234)"),
+    ("", "it has no code digest (an older results table)"),
+])
+def test_a_run_made_by_other_code_is_run_again_not_taken_as_finished(fake, tmp_path, capsys,
+                                                                     recorded, why):
+    out = tmp_path / "r"
+    args = ["run", "table1", "table2", "--methods", "fake", "--out", str(out)]
+    assert main(args) == 0
+    df = read_results(out)
+    now = df.set_index("run_id").loc["table1__fake", "code_digest"]
+    assert isinstance(now, str) and len(now) == 12
+    # table1's row as another version of the code (or an older table) left it
+    csv_path = out / "results.csv"
+    raw = pd.read_csv(csv_path, dtype=str, keep_default_na=False)
+    mine = raw["run_id"] == "table1__fake"
+    raw.loc[mine, "code_digest"], raw.loc[mine, "commit"] = recorded, "abc1234"
+    raw.to_csv(csv_path, index=False)
+    CALLS.clear()
+    capsys.readouterr()
+    assert main(args) == 0
+    assert CALLS == [("table1", "fake-guess", None)]  # table2's row still stands
+    assert f"table1__fake: running again: {why}" in capsys.readouterr().out
+    assert read_results(out).set_index("run_id").loc["table1__fake", "code_digest"] == now
+    CALLS.clear()
+    assert main(args) == 0 and CALLS == []
+
+
 @pytest.mark.parametrize("damage", ["delete", "truncate"])
 def test_a_finished_run_whose_log_is_gone_or_damaged_is_run_again(fake, tmp_path, capsys,
                                                                   damage):

@@ -1,0 +1,150 @@
+"""Which code a run's row stands for: a digest of the source its numbers depend on.
+
+A results row is reused on a rerun only while the code that computed it is unchanged (as
+its scenario must be, ``Scenario.digest``). The digest of a method label covers:
+
+- the shared problem (``gaitbench.problems``: model, constraints, evaluator and its
+  tolerances) and the log writer (``gaitbench.logs``);
+- the method registry (``gaitbench.methods``' own modules) and the package of the label's
+  method, and of every method its guess comes from (``MethodLabel.guess_from``, followed
+  to its end: ``pmp`` starts from ``collocation-paper``, so collocation's code is in
+  ``pmp``'s digest);
+- the comparison modules that build and run a job (labels, guesses, jobs);
+- the versions of Python and of the numerical packages (casadi, numpy, scipy, cvxpy, osqp,
+  clarabel).
+
+Source is compared as Python syntax trees without docstrings (``ast.dump``), so a change of
+comments, docstrings or layout does not make a finished run stale; any other change does,
+even one that turns out not to change a number (the digest cannot know).
+"""
+
+from __future__ import annotations
+
+import ast
+import functools
+import hashlib
+import platform
+import sys
+from collections.abc import Iterable
+from importlib import metadata
+from pathlib import Path
+
+_SHARED_PACKAGES = ("gaitbench.problems", "gaitbench.logs")
+_SHARED_MODULES = ("gaitbench.comparisons.specs", "gaitbench.comparisons.guess",
+                   "gaitbench.comparisons.jobs", "gaitbench.comparisons.results")
+_NUMERICAL = ("casadi", "numpy", "scipy", "cvxpy", "osqp", "clarabel")
+DIGEST_CHARS = 12
+"""Hex characters kept (48 bits)."""
+
+
+def _strip_docstrings(tree: ast.AST) -> ast.AST:
+    for node in ast.walk(tree):
+        body = getattr(node, "body", None)
+        if not isinstance(body, list):
+            continue
+        # every string statement, not only the first: attribute docstrings too
+        node.body = [s for s in body if not (isinstance(s, ast.Expr)
+                                             and isinstance(s.value, ast.Constant)
+                                             and isinstance(s.value.value, str))] \
+            or [ast.Pass()]
+    return tree
+
+
+@functools.cache
+def _file_digest(path: Path) -> str:
+    """Digest of one source file's syntax tree (of its bytes if it does not parse)."""
+    data = path.read_bytes()
+    try:
+        text = ast.dump(_strip_docstrings(ast.parse(data, filename=str(path))))
+    except (SyntaxError, ValueError):
+        return hashlib.sha256(data).hexdigest()
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _module_files(name: str, *, package: bool) -> dict[str, Path]:
+    """Source files of module ``name`` (every ``*.py`` under it when ``package``), keyed by
+    their name inside the module (``gaitbench.problems/model.py``), which does not depend
+    on where the package is installed."""
+    module = sys.modules.get(name)
+    if module is None:
+        import importlib
+
+        module = importlib.import_module(name)
+    file = getattr(module, "__file__", None)
+    if not file:
+        return {}
+    path = Path(file)
+    if package and path.name == "__init__.py":
+        return {f"{name}/{p.relative_to(path.parent).as_posix()}": p
+                for p in path.parent.rglob("*.py")}
+    return {f"{name}.py": path}
+
+
+def _method_files(method: str) -> dict[str, Path]:
+    """The registry's modules and the package (or, outside gaitbench, the module) of
+    ``method``'s run function."""
+    from gaitbench.methods import registry
+    from gaitbench.methods.registry import MethodError
+
+    try:
+        module = registry.get(method).run.__module__
+    except MethodError:  # not installed: its rows fail, and say why
+        return {}
+    files = {**_module_files("gaitbench.methods", package=False),
+             **_module_files(registry.__name__, package=False)}
+    parts = module.split(".")
+    if parts[:2] == ["gaitbench", "methods"] and len(parts) >= 3:
+        files.update(_module_files(".".join(parts[:3]), package=True))
+    else:
+        files.update(_module_files(module, package=False))
+    return files
+
+
+def methods_of(label: str, specs: dict) -> list[str]:
+    """Registry names of ``label``'s method and of the methods of its guess chain."""
+    names, seen = [], set()
+    while label in specs and label not in seen:
+        seen.add(label)
+        spec = specs[label]
+        if spec.method not in names:
+            names.append(spec.method)
+        label = spec.guess_from
+    return names
+
+
+def _versions() -> str:
+    out = [f"python={platform.python_version()}"]
+    for pkg in _NUMERICAL:
+        try:
+            out.append(f"{pkg}={metadata.version(pkg)}")
+        except metadata.PackageNotFoundError:
+            continue
+    return " ".join(out)
+
+
+@functools.cache
+def _digest(methods: frozenset[str]) -> str:
+    files: dict[str, Path] = {}
+    for name in _SHARED_PACKAGES:
+        files.update(_module_files(name, package=True))
+    for name in _SHARED_MODULES:
+        files.update(_module_files(name, package=False))
+    for method in methods:
+        files.update(_method_files(method))
+    h = hashlib.sha256(_versions().encode())
+    for key in sorted(files):
+        h.update(f"\0{key}\0{_file_digest(files[key])}".encode())
+    return h.hexdigest()[:DIGEST_CHARS]
+
+
+def code_digest(methods: Iterable[str]) -> str:
+    """Digest of the code and package versions behind a run of ``methods`` (registry
+    names: the label's method and its guesses' methods, ``methods_of``). Computed once per
+    process for each set of methods."""
+    return _digest(frozenset(methods))
+
+
+def label_digest(label: str, specs: dict) -> str:
+    """``code_digest`` of a label's method and its guess chain (``specs``: label ->
+    ``MethodLabel``)."""
+    return code_digest(methods_of(label, specs))
