@@ -126,6 +126,35 @@ def test_rejected_step_is_not_taken(solver):
     assert np.abs(mesh.defects(out.X, out.U)).max() <= opt.feas_tol
 
 
+def test_a_stop_at_a_small_binding_trust_radius_is_confirmed_at_the_initial_radius():
+    """A small trust radius makes every predicted decrease small, so a stopping test met
+    with the step at the box is re-checked from the same reference at ``trust_radius``
+    (scvx docstring), and only once per decrease of J at one lambda. The pendulum from rest with
+    settings that force it: the first full step earns 0.62 of its prediction and rho0 =
+    0.65 rejects it, trust_shrink = 1e4 takes the radius to 4e-4, and at decrease_tol 1e-3
+    the step there (at the box, predicted 0.017 of J = 81) meets the decrease test."""
+    mesh = Mesh(_pendulum(), 20)
+    opt = SCPOptions(N=20, trust_radius=4.0, trust_max=8.0, max_iter=40, rho0=0.65,
+                     rho1=0.7, rho2=0.97, trust_shrink=1e4, trust_min=1e-12,
+                     decrease_tol=1e-3)
+    hist = scvx(Subproblem(mesh), np.zeros((21, 2)), np.zeros((21, 1)), opt).history
+    small = [h["J_ref"] - h["predicted"] <= opt.decrease_tol * (1 + abs(h["J_ref"]))
+             for h in hist]
+    binding = [h["step"] >= 0.99 * h["trust_radius"] for h in hist]
+    first = next(i for i, h in enumerate(hist)
+                 if small[i] and binding[i] and h["trust_radius"] < opt.trust_radius)
+    confirm = hist[first + 1]
+    assert confirm["confirmation"] and confirm["trust_radius"] == opt.trust_radius
+    assert confirm["J_ref"] == hist[first]["J_new"]  # the same (accepted) reference
+    tol = opt.decrease_tol * (1 + abs(confirm["J_ref"]))
+    assert confirm["J_ref"] - confirm["predicted"] > 10 * tol  # much more than at 4e-4
+    # met again at lambda = 10 with J not fallen by tol since: not re-checked
+    lam10 = [i for i, h in enumerate(hist) if h["penalty_weight"] == opt.penalty_weight]
+    met = [i for i in lam10 if small[i] and binding[i] and i != first]
+    assert met and all(hist[i]["J_ref"] > confirm["J_ref"] - tol for i in met)
+    assert [i for i in lam10 if hist[i]["confirmation"]] == [first + 1]
+
+
 @pytest.mark.parametrize("solver", ["CLARABEL", "OSQP"])
 def test_double_integrator_reaches_the_known_optimum(solver):
     """SCP returns the exact optimum of the transcribed problem (KKT solve), and that
@@ -217,7 +246,8 @@ def test_table1_scp_and_ipopt_answers_are_optima_of_each_others_problem():
     J_scp = res.stats["objective"]
     Xs, Us, source = starting_point(problem, N, res)
     assert source == "guess:scp"
-    assert mesh.cost(Us) == J_scp  # the resampled start is SCP's own trajectory
+    # the resampled start is SCP's own trajectory (the same nodes: equal up to rounding)
+    assert abs(mesh.cost(Us) - J_scp) <= 8 * np.finfo(float).eps * J_scp
     at_scp = ipopt_reference(mesh, Xs, Us, WARM_START)
     assert at_scp.success, at_scp.status
     assert at_scp.infeasibility < 1e-7

@@ -18,6 +18,16 @@ accept, eta /= shrink; rho1 <= rho < rho2: accept, eta kept; rho >= rho2: accept
 eta *= grow (clipped to trust_max).
 Convergence: z_r feasible (max |d| and max g+ <= feas_tol) and either the predicted
 decrease dL <= decrease_tol (1 + |J|) or an accepted step with |z* - z_r|_inf <= step_tol.
+Confirmation: a small trust radius makes any predicted decrease and any step small, so
+when either test is met with the trust region binding (step >= BINDING eta; a step inside
+the box is the subproblem's answer at any larger radius too, the subproblem being convex)
+and eta below the initial radius ``trust_radius``, the next subproblem is solved from the
+same reference at ``trust_radius``, and the run stops only if a test is met there too (for
+lambda above the multipliers a KKT point of the mesh NLP is the convex subproblem's
+minimiser at any radius, so a genuine stop costs one more subproblem; otherwise the ratio
+test goes on from the larger radius). A confirmation is asked again only after J has
+fallen by more than decrease_tol (1 + |J|) since the last (or lambda has changed), so the
+run cannot cycle. The penalty update below is applied to confirmed stops.
 Penalty update: when that stationarity test is met at an infeasible z_r, lambda may be
 below the multipliers (the penalty is not yet exact): lambda *= penalty_growth, up to
 penalty_max, and the iteration goes on from z_r.
@@ -47,6 +57,9 @@ from .ocp import Mesh
 from .options import SCPOptions
 from .subproblem import Subproblem
 
+BINDING = 0.99
+"""A step of at least BINDING times the trust radius counts as limited by it."""
+
 
 @dataclass(frozen=True)
 class SCvxOutcome:
@@ -70,7 +83,8 @@ class SCvxOutcome:
     """One dict per iteration: iter, cost, J_ref, J_new, predicted, virtual_control,
     trust_radius, penalty_weight, ratio, accepted, step, qp_iterations (re-solve
     included), qp_status, qp_eps (OSQP eps of the answer used, None for Clarabel),
-    qp_accurate."""
+    qp_accurate, confirmation (this subproblem re-checked a stopping test at the initial
+    radius)."""
 
 
 def trust_update(rho: float, eta: float, opt: SCPOptions) -> tuple[bool, float]:
@@ -137,6 +151,7 @@ def scvx(
     J, worst = merit(mesh, X, U, lam, mu_v)
     dl_rel = np.inf
     status, message = "max_iter", f"no convergence in {opt.max_iter} SCP iterations"
+    confirming, J_confirmed = False, np.inf
     for it in range(opt.max_iter):
         t0 = time.perf_counter()
         sub.set_reference(X, U, eta, lam, opt.prox_weight, mu_v)
@@ -175,7 +190,9 @@ def scvx(
             "accepted": accept, "step": step,
             "qp_iterations": iters_here, "qp_status": qp.status,
             "qp_eps": settings.get("eps_abs"), "qp_accurate": qp.accurate,
+            "confirmation": confirming,
         })
+        confirming = False
         why = ""
         if small:
             why = "predicted decrease below tolerance"
@@ -184,6 +201,11 @@ def scvx(
             dl_rel = max(dL, 0.0) / (1.0 + abs(J))
             if step <= opt.step_tol:
                 why = "step below tolerance"
+        if why and step >= BINDING * eta and eta < opt.trust_radius \
+                and J < J_confirmed - opt.decrease_tol * (1.0 + abs(J)):
+            # met at a small radius: confirm at the initial one before stopping
+            confirming, J_confirmed, eta = True, J, opt.trust_radius
+            continue
         if why:
             status, message = _stationary(worst, opt, why)
             if status == "converged" or lam >= opt.penalty_max:
@@ -191,7 +213,7 @@ def scvx(
             # Stationary but infeasible: lambda may be below the multipliers, so the
             # penalty is not yet exact. Raise it and carry on from the same reference.
             lam = min(lam * opt.penalty_growth, opt.penalty_max)
-            J = merit(mesh, X, U, lam, mu_v)[0]
+            J, J_confirmed = merit(mesh, X, U, lam, mu_v)[0], np.inf  # a new merit
             status, message = "max_iter", f"no convergence in {opt.max_iter} SCP iterations"
         eta = eta_new
         if eta < opt.trust_min:
