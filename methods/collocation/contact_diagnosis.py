@@ -2,7 +2,7 @@
 boundary-data choices makes them infeasible (a diagnosis for the notes, not a scenario change).
 
     python -m gaitbench.methods.collocation.contact_diagnosis
-        [--groups base q1 q2 q3 q4 fine warm] [--only LABEL-SUBSTRING ...]
+        [--groups base q1 q2 q3 q4 fine warm walk ends] [--only LABEL-SUBSTRING ...]
 
 Every line is one hard Hermite-Simpson N = 100 solve (torque box |Q_i| <= 150 N m, N_A >= 0,
 N_B >= 0 as hard path constraints, the default homotopy start) of a variant of a paper
@@ -26,6 +26,12 @@ Variants (groups):
   and 1.1 (the hip-travel rule of problems/problem.py::stance_angles places it).
 - q4: Tables I and V under shifts, for contrast.
 - fine: Table IV at -0.75 / -0.25 deg, Table I at -0.25 / +0.25 deg.
+- walk (not in the default groups; ~10 min): Table IV's q1 shift walked from -1.0 deg
+  towards 0 in 0.1 deg steps, each solve started from the last success (multipliers
+  carried), with the evaluator's fine-grid verdict; it stops after two failures in a row.
+- ends (no solve, seconds): at the fixed toe-off and heel-touch states of every paper
+  scenario, the largest min(N_A, N_B) that a torque in the box can give (the normal forces
+  are affine in Q at a given state: a linear program).
 - warm: a failed case re-solved from the solution of a neighbouring variant that solved
   (the default 'auto' start: warm direct solve on the same NLP, else the homotopy from it;
   the iterations leave out a failed warm direct attempt before the homotopy, the wall time
@@ -255,10 +261,65 @@ def warm_line(label: str, src, dst) -> str:
     return line(label, dst, guess=first)
 
 
+WALK_SHIFTS = tuple(round(-1.0 + 0.1 * k, 2) for k in range(11))
+"""q1 shifts (deg) of group walk, -1.0 to 0."""
+
+
+def walk_lines():
+    """Group walk: Table IV's q1 shift from -1.0 deg to 0 in 0.1 deg steps, each from the
+    last success; stops after two failures in a row."""
+    from gaitbench.problems.evaluator import feasible, infeasibilities
+
+    t4 = paper_problem("table4_swing_ankle").scenario
+    prev, failures = None, 0
+    for d in WALK_SHIFTS:
+        p = Problem(shifted(t4, d))
+        t0 = time.perf_counter()
+        res = run(p, OPTIONS, prev)
+        text = (f"walk table4 q1 {d:+.2f} deg  {res.status:28s} it "
+                f"{res.stats['iterations']:5d} {time.perf_counter() - t0:6.1f} s")
+        if res.success:
+            ev = evaluate(p, res.solution)
+            bad = infeasibilities(ev.violations, ev.dyn_consistency)
+            text += (f" | J {res.stats['objective']:.4f} E {ev.energy_J:6.1f} J | fine grid "
+                     + ("feasible" if feasible(ev.violations, ev.dyn_consistency) else
+                        "infeasible: " + ", ".join(f"{n} {v:.2g} > {t:.2g}" for n, v, t in bad)))
+            prev, failures = res, 0
+        else:
+            failures += 1
+        yield text
+        if failures == 2:
+            return
+
+
+def ends_lines():
+    """Group ends: the best min(N_A, N_B) over the torque box at the fixed end states (a
+    linear program: N_A, N_B are affine in Q at a given state)."""
+    import numpy as np
+    from scipy.optimize import linprog
+
+    from gaitbench.problems import PAPER_SCENARIOS
+
+    for name in PAPER_SCENARIOS:
+        p = paper_problem(name)
+        n = p.model.n
+        for where, x in (("toe-off", p.x0), ("heel-touch", p.xf)):
+            base = np.array([float(v) for v in p.model.contact_state(x, np.zeros(n))[:2]])
+            cols = np.array([[float(v) for v in p.model.contact_state(x, e)[:2]]
+                             for e in np.eye(n)]) - base  # (n, 2): d(N_A, N_B)/dQ_j
+            # max t  s.t.  N_A(Q) >= t, N_B(Q) >= t, |Q_j| <= Q_j^max
+            a_ub = np.hstack([-cols.T, np.ones((2, 1))])
+            lp = linprog(np.r_[np.zeros(n), -1.0], A_ub=a_ub, b_ub=base,
+                         bounds=[(-m, m) for m in p.torque_max] + [(None, None)])
+            best = f"{lp.x[-1]:7.1f} N" if lp.success else lp.message
+            yield (f"ends {name:20s} {where:10s} N_A, N_B at Q = 0: {base[0]:6.1f} "
+                   f"{base[1]:6.1f} N; best min over the box: {best}")
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--groups", nargs="+", default=["base", "q1", "q2", "q3", "q4", "fine", "warm"],
-                    choices=["base", "q1", "q2", "q3", "q4", "fine", "warm"])
+                    choices=["base", "q1", "q2", "q3", "q4", "fine", "warm", "walk", "ends"])
     ap.add_argument("--only", nargs="+", default=None,
                     help="solve only the variants whose label contains one of these strings")
     args = ap.parse_args(argv)
@@ -277,6 +338,10 @@ def main(argv=None) -> None:
         for label, src, dst in warm_pairs():
             if not args.only or any(k in label for k in args.only):
                 print(warm_line(label, src, dst), flush=True)
+    for group, lines in (("ends", ends_lines), ("walk", walk_lines)):
+        if group in args.groups:
+            for text in lines():
+                print(text, flush=True)
     print("# load average " + " ".join(f"{x:.2f}" for x in os.getloadavg()), flush=True)
 
 

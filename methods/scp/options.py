@@ -88,7 +88,13 @@ class SCPOptions:
     stops with the region binding (step 0.000976, eta 0.000977; 803 iterations,
     0.2726339), then stops at 0.2726272 (824 iterations; collocation hard N=50:
     0.272627); table1, table2, obstacle N=50 stop where they do now. But OSQP on table1
-    N=20 then goes on from IPOPT's optimum 0.081966 to another local optimum, 0.072669."""
+    N=20 then goes on from IPOPT's optimum 0.081966 to another local optimum, 0.072669.
+    Adopted instead (later the same day): a test met with the step at a small trust box is
+    confirmed by one subproblem at ``trust_radius`` (scvx docstring). With Clarabel from
+    the neutral guess table1, table2, obstacle at N=20 and N=50 are unchanged (none stops
+    at a binding box); Table V N=50 confirms at iteration 803 and goes on to 0.2726320
+    (813 iterations); Table III N=50 no longer ends 'infeasible' after a stop at a binding
+    box at lambda = 1000 but descends from there until max_iter."""
     solver: QPSolver = "CLARABEL"
     """The QP solver behind cvxpy, 'CLARABEL' (interior point, default) or 'OSQP' (ADMM,
     warm-started, polished, eps from ``osqp_eps_*``). Hard scenarios, N=20, from
