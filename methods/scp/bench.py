@@ -41,7 +41,10 @@ table3_heel_up ends 'infeasible' (861 it, max violation 0.011 at lambda 1e4, 18 
 table4_swing_ankle at max_iter (1000 it, 21 s); OSQP (max_iter 500): table3
 'infeasible' (342 it, max violation 0.011 at lambda 1e4, 100 s), table4 max_iter (500,
 36 s), table5 converges after 499 it and 568 s to 0.28334 with lambda 1e4 (+3 % above
-IPOPT).
+IPOPT). With the confirmation of a stop at a small binding trust box (scvx docstring,
+2026-12-15, Clarabel, N=20): table3 still ends 'infeasible' (911 it, 2 confirmations,
+38 s), table4 at max_iter, table5 converges in 428 it to 0.2748787; the table above is
+unchanged (no stop there is at a binding box).
 Table V at N=50 (Clarabel, defaults, 2026-12-15, load ~1, ``--scenarios table5_flexed_knee
 --N 50``): SCP converges in 803 iterations (16,541 QP iterations, 69.0 s of which QP
 55.8 s) to 0.272633, 1.3 % below IPOPT from the same guess (84 it, 0.276156) and within

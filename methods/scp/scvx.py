@@ -15,7 +15,8 @@ Each iteration solves the subproblem with trust radius eta and forms
     ratio               rho = dJ / dL.
 Trust-region update: rho < rho0: reject (z_r kept), eta /= shrink; rho0 <= rho < rho1:
 accept, eta /= shrink; rho1 <= rho < rho2: accept, eta kept; rho >= rho2: accept,
-eta *= grow (clipped to trust_max).
+eta *= grow (clipped to trust_max). A step that meets the decrease test below keeps eta and
+is accepted unless J rises (J(z*) > J(z_r), possible only with an inexact QP answer).
 Convergence: z_r feasible (max |d| and max g+ <= feas_tol) and either the predicted
 decrease dL <= decrease_tol (1 + |J|) or an accepted step with |z* - z_r|_inf <= step_tol.
 Confirmation: a small trust radius makes any predicted decrease and any step small, so
@@ -182,7 +183,9 @@ def scvx(
             status, message = "qp_failed", f"iteration {it}: {opt.solver} status {qp.status}"
             break
         rho = (J - J_new) / dL if dL > 0 else 1.0
-        accept, eta_new = (True, eta) if small else trust_update(rho, eta, opt)
+        # a step meeting the decrease test is taken unless it raises J (an inexact QP answer
+        # can predict a rise), and the radius is kept
+        accept, eta_new = (J_new <= J, eta) if small else trust_update(rho, eta, opt)
         history.append({
             "iter": it, "cost": mesh.cost(qp.U if accept else U), "J_ref": J, "J_new": J_new,
             "predicted": qp.predicted, "virtual_control": float(sub.linear_violation()),
