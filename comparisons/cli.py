@@ -78,7 +78,7 @@ def _add_run(sub) -> None:
         "is missing or damaged; a damaged results.csv is refused, not rewritten.",
         epilog=f"suites:\n{suites}\n\nmethod labels (LABEL or LABEL:key=value,...):\n{labels}"
         "\n\nexamples:\n"
-        "  gaitbench run                 the paper suite: 36 runs, 16-20 min in one process\n"
+        "  gaitbench run                 the paper suite: 36 runs, 16-23 min in one process\n"
         "  gaitbench run smoke --out /tmp/smoke\n"
         "  gaitbench run table1 my_step.toml --methods collocation-hard-hs:N=50,pmp\n"
         "  gaitbench run paper --jobs 2\n"
