@@ -173,6 +173,8 @@ def run_job(job: Job) -> list[dict[str, Any]]:
         if result is not None and lab.guess_from:
             result = replace(result, stats={
                 **result.stats, "guess_from": guess_source(lab.guess_from, guess, sources)})
+        if result is not None:  # the log's stats name the code as the row does
+            result = replace(result, stats={**result.stats, "code_digest": code[lab.label]})
         results[lab.label] = result
         if lab.label not in job.record:
             continue

@@ -324,11 +324,14 @@ def test_the_progress_line_says_when_a_converged_run_is_infeasible():
 
 def test_the_row_and_its_log_name_the_same_commit(fake, tmp_path):
     """Both come from logs.provenance.checkout (the package's checkout, else the working
-    directory's): a pip-installed copy once logged none while its row had one."""
+    directory's): a pip-installed copy once logged none while its row had one. And the
+    log's stats carry the row's code digest."""
     out = tmp_path / "r"
     assert main(["run", "table1", "--methods", "fake", "--out", str(out)]) == 0
     row = read_results(out).iloc[0]
-    run = read(out / row["log"]).run
+    log = read(out / row["log"])
+    assert log.metadata["stats"]["code_digest"] == row["code_digest"]
+    run = log.run
     full = run["git_commit"]
     if full is None:
         assert pd.isna(row["commit"])
