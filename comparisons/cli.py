@@ -95,6 +95,9 @@ def _add_run(sub) -> None:
     p.add_argument("--retry-failed", action="store_true",
                    help="run again the runs whose earlier row failed")
     p.add_argument("--quiet", action="store_true", help="no status line per run")
+    p.add_argument("--dry-run", action="store_true",
+                   help="say which runs would be done (and why a finished one would be done "
+                   "again), run nothing, write nothing")
     p.set_defaults(func=_cmd_run)
 
 

@@ -23,7 +23,7 @@ from .errors import UsageError
 from .executors import check, stream
 from .jobs import Job, plan_jobs, run_job
 from .paths import output_dir
-from .results import read_results, run_id, upsert, write_results
+from .results import frame, read_results, run_id, upsert, write_results
 from .specs import SPECS, MethodLabel, split_labels
 
 
@@ -174,8 +174,13 @@ def run_suite(args, out_stream: TextIO | None = None, err: TextIO | None = None)
     check(args.jobs, args.executor, args.scheduler)
     sel = select(args.targets)
     labels = _labels(args.methods, sel.methods, err)
-    out = output_dir(args.out or Path("runs") / sel.name, "--out")
-    df = read_results(out)
+    dry = getattr(args, "dry_run", False)
+    out = Path(args.out or Path("runs") / sel.name)
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out {out}: exists and is not a directory")
+    if not dry:
+        out = output_dir(out, "--out")
+    df = read_results(out) if out.is_dir() else frame([])
     finished = df if args.retry_failed is False else df[df["success"].fillna(False)]
     scen = [(ref, sc.name) for ref, sc in sel.scenarios]
     wanted = {run_id(name, lab.label) for _, name in scen for lab in labels}
@@ -190,6 +195,14 @@ def run_suite(args, out_stream: TextIO | None = None, err: TextIO | None = None)
     skipped = len(scen) * len(labels) - total
     print(f"gaitbench run: {sel.name}: {len(scen)} scenario(s) x {len(labels)} method(s), "
           f"{total} to run, {skipped} already finished -> {out}", file=out_stream, flush=True)
+    if dry:
+        for job in jobs:
+            guesses = [g.label for g in job.labels if g.label not in job.record]
+            extra = f" (first solving {', '.join(guesses)} for its guess)" if guesses else ""
+            for label in job.record:
+                print(f"  would run {run_id(job.scenario, label)}{extra}", file=out_stream)
+        print("gaitbench run: --dry-run: nothing run, nothing written", file=out_stream)
+        return 0
     count = 0
 
     def on_row(row):

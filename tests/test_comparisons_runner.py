@@ -145,6 +145,30 @@ def test_an_edited_scenario_file_is_run_again_not_taken_as_finished(fake, tmp_pa
     assert main(args) == 0 and CALLS == []  # and now it is finished
 
 
+def test_a_dry_run_says_what_would_run_and_why_and_runs_and_writes_nothing(fake, tmp_path,
+                                                                         capsys):
+    out = tmp_path / "r"
+    args = ["run", "table1", "table2", "--methods", "fake-chained", "--out", str(out)]
+    assert main([*args, "--dry-run"]) == 0
+    text = capsys.readouterr().out
+    # the guess's runs are rows too (test_the_chained_method_gets_its_guess_from_its_label_first)
+    assert "4 to run, 0 already finished" in text
+    assert all(f"would run {s}__{m}\n" in text for s in ("table1", "table2")
+               for m in ("fake", "fake-chained"))
+    assert CALLS == [] and not out.exists()
+    assert main(args) == 0
+    (out / "logs" / "table2__fake-chained.mcap").unlink()
+    before = (out / "results.csv").read_bytes()
+    CALLS.clear()
+    capsys.readouterr()
+    assert main([*args, "--dry-run"]) == 0
+    text = capsys.readouterr().out
+    assert "table2__fake-chained: running again: its log cannot be read" in text
+    assert "would run table2__fake-chained" in text and "would run table1" not in text
+    assert "would run table2__fake\n" not in text  # its finished row and log stand
+    assert CALLS == [] and (out / "results.csv").read_bytes() == before
+
+
 @pytest.mark.parametrize(("recorded", "why"), [
     ("0123456789ab", "the code or package versions it depends on have changed since "
                      "(it was run at commit abc1234)"),
