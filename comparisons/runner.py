@@ -189,8 +189,7 @@ def run_suite(args, out_stream: TextIO | None = None, err: TextIO | None = None)
                                wanted, out_stream,
                                {name: label_digest(name, lookup) for lab in labels
                                 for name in _chain(lab.label, lookup)})
-    jobs = plan_jobs(scen, labels, str(out), done, SPECS | {lab.label: lab for lab in labels},
-                     logs)
+    jobs = plan_jobs(scen, labels, str(out), done, lookup, logs)
     total = sum(len(j.record) for j in jobs)
     skipped = len(scen) * len(labels) - total
     print(f"gaitbench run: {sel.name}: {len(scen)} scenario(s) x {len(labels)} method(s), "
