@@ -95,8 +95,9 @@ class SCPOptions:
     at a binding box); Table V N=50 confirms at iteration 803 and goes on to 0.2726320
     (813 iterations); Table III N=50 no longer ends 'infeasible' after a stop at a binding
     box at lambda = 1000 but descends from there until max_iter. It does not cure OSQP's
-    false stop on the obstacle at N=50 (docs/scp_osqp.md): that run confirms at 737, goes
-    on and stops at 749, still at 0.1217789."""
+    false stop on the obstacle at N=50 (docs/scp_osqp.md): the confirmation at 737 finds
+    the step inside the box, and OSQP's inexact answer predicts no decrease; the run stops
+    at 738, at 0.1217798."""
     solver: QPSolver = "CLARABEL"
     """The QP solver behind cvxpy, 'CLARABEL' (interior point, default) or 'OSQP' (ADMM,
     warm-started, polished, eps from ``osqp_eps_*``). Hard scenarios, N=20, from
