@@ -7,8 +7,9 @@ from pathlib import Path
 from .errors import UsageError
 
 
-def output_dir(path: str | Path, what: str) -> Path:
-    """``path`` as a directory, created if missing.
+def output_dir(path: str | Path, what: str, create: bool = True) -> Path:
+    """``path`` as a directory, created if missing (unless ``create`` is False: then it is
+    only checked).
 
     Raises:
         UsageError: ``path`` exists and is not a directory, or cannot be created (the message
@@ -17,6 +18,8 @@ def output_dir(path: str | Path, what: str) -> Path:
     path = Path(path)
     if path.exists() and not path.is_dir():
         raise UsageError(f"{what} {path}: exists and is not a directory")
+    if not create:
+        return path
     try:
         path.mkdir(parents=True, exist_ok=True)
     except OSError as exc:

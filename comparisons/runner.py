@@ -175,11 +175,7 @@ def run_suite(args, out_stream: TextIO | None = None, err: TextIO | None = None)
     sel = select(args.targets)
     labels = _labels(args.methods, sel.methods, err)
     dry = getattr(args, "dry_run", False)
-    out = Path(args.out or Path("runs") / sel.name)
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"--out {out}: exists and is not a directory")
-    if not dry:
-        out = output_dir(out, "--out")
+    out = output_dir(args.out or Path("runs") / sel.name, "--out", create=not dry)
     df = read_results(out) if out.is_dir() else frame([])
     finished = df if args.retry_failed is False else df[df["success"].fillna(False)]
     scen = [(ref, sc.name) for ref, sc in sel.scenarios]
