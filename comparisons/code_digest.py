@@ -23,11 +23,12 @@ from __future__ import annotations
 import ast
 import functools
 import hashlib
-import platform
 import sys
 from collections.abc import Iterable
-from importlib import metadata
 from pathlib import Path
+
+from .environment import versions
+from .specs import guess_chain
 
 _SHARED_PACKAGES = ("gaitbench.problems", "gaitbench.logs")
 _SHARED_MODULES = ("gaitbench.comparisons.specs", "gaitbench.comparisons.guess",
@@ -102,24 +103,11 @@ def _method_files(method: str) -> dict[str, Path]:
 
 def methods_of(label: str, specs: dict) -> list[str]:
     """Registry names of ``label``'s method and of the methods of its guess chain."""
-    names, seen = [], set()
-    while label in specs and label not in seen:
-        seen.add(label)
-        spec = specs[label]
+    names: list[str] = []
+    for spec in guess_chain(specs[label], specs):
         if spec.method not in names:
             names.append(spec.method)
-        label = spec.guess_from
     return names
-
-
-def _versions() -> str:
-    out = [f"python={platform.python_version()}"]
-    for pkg in _NUMERICAL:
-        try:
-            out.append(f"{pkg}={metadata.version(pkg)}")
-        except metadata.PackageNotFoundError:
-            continue
-    return " ".join(out)
 
 
 @functools.cache
@@ -131,7 +119,7 @@ def _digest(methods: frozenset[str]) -> str:
         files.update(_module_files(name, package=False))
     for method in methods:
         files.update(_method_files(method))
-    h = hashlib.sha256(_versions().encode())
+    h = hashlib.sha256(versions(_NUMERICAL).encode())
     for key in sorted(files):
         h.update(f"\0{key}\0{_file_digest(files[key])}".encode())
     return h.hexdigest()[:DIGEST_CHARS]

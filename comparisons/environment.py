@@ -22,18 +22,23 @@ def _commit() -> str:
     return full[:7] + ("+dirty" if full.endswith("+dirty") else "")
 
 
+def versions(packages: tuple[str, ...] = _PACKAGES) -> str:
+    """'python=3.11.6 casadi=3.6.5 ...' for Python and those of ``packages`` installed."""
+    out = [f"python={platform.python_version()}"]
+    for pkg in packages:
+        with contextlib.suppress(metadata.PackageNotFoundError):
+            out.append(f"{pkg}={metadata.version(pkg)}")
+    return " ".join(out)
+
+
 @functools.cache
 def environment() -> dict[str, str]:
-    """cpu, versions ('python=3.11.6 casadi=3.6.5 ...') and commit of this process."""
+    """cpu, versions (``versions()``) and commit of this process."""
     import os
 
-    versions = [f"python={platform.python_version()}"]
-    for pkg in _PACKAGES:
-        with contextlib.suppress(metadata.PackageNotFoundError):
-            versions.append(f"{pkg}={metadata.version(pkg)}")
     return {
         "cpu": f"{_cpu()} x{os.cpu_count()}",
-        "versions": " ".join(versions),
+        "versions": versions(),
         "commit": _commit(),
     }
 

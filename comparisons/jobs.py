@@ -18,7 +18,7 @@ from typing import Any
 from .code_digest import label_digest
 from .environment import environment
 from .results import make_row, run_id
-from .specs import MethodLabel
+from .specs import MethodLabel, guess_chain
 
 
 @dataclass(frozen=True)
@@ -57,9 +57,7 @@ def plan_jobs(
     logs = logs or {}
     groups: dict[str, list[MethodLabel]] = {}
     for lab in labels:
-        chain = [lab]
-        while chain[-1].guess_from:
-            chain.append(lookup[chain[-1].guess_from])
+        chain = guess_chain(lab, lookup)
         groups.setdefault(chain[-1].label, [])
         for item in reversed(chain):
             if item not in groups[chain[-1].label]:

@@ -24,7 +24,7 @@ from .executors import check, stream
 from .jobs import Job, plan_jobs, run_job
 from .paths import output_dir
 from .results import frame, read_results, run_id, upsert, write_results
-from .specs import SPECS, MethodLabel, split_labels
+from .specs import SPECS, MethodLabel, guess_chain, split_labels
 
 
 def _labels(methods: str | None, defaults: tuple[str, ...], err: TextIO) -> list[MethodLabel]:
@@ -59,10 +59,7 @@ def _with_guesses(labels: list[MethodLabel], err: TextIO) -> list[MethodLabel]:
     is solved anyway, so it is recorded as a row of its own (and resumed like any other)."""
     out: list[MethodLabel] = []
     for lab in labels:
-        chain = [lab]
-        while chain[-1].guess_from:
-            chain.append(SPECS[chain[-1].guess_from])
-        for item in reversed(chain):
+        for item in reversed(guess_chain(lab)):
             if item.label not in {o.label for o in out}:
                 if item is not lab and item not in labels:
                     print(f"gaitbench: note: {lab.label!r} takes its guess from "
@@ -107,14 +104,6 @@ def execute(
             if on_row:
                 on_row(row)
     return rows
-
-
-def _chain(label: str, lookup: dict[str, MethodLabel]) -> list[str]:
-    """``label`` and the labels its guess comes from, in order."""
-    out = [label]
-    while lookup[out[-1]].guess_from and lookup[out[-1]].guess_from not in out:
-        out.append(lookup[out[-1]].guess_from)
-    return out
 
 
 def finished_runs(finished, out: Path, digests: dict[str, str], wanted: set[str],
@@ -183,8 +172,8 @@ def run_suite(args, out_stream: TextIO | None = None, err: TextIO | None = None)
     lookup = SPECS | {lab.label: lab for lab in labels}
     done, logs = finished_runs(finished, out, {sc.name: sc.digest() for _, sc in sel.scenarios},
                                wanted, out_stream,
-                               {name: label_digest(name, lookup) for lab in labels
-                                for name in _chain(lab.label, lookup)})
+                               {c.label: label_digest(c.label, lookup) for lab in labels
+                                for c in guess_chain(lab, lookup)})
     jobs = plan_jobs(scen, labels, str(out), done, lookup, logs)
     total = sum(len(j.record) for j in jobs)
     skipped = len(scen) * len(labels) - total

@@ -75,6 +75,17 @@ SPECS: dict[str, MethodLabel] = {
 """Every known label."""
 
 
+def guess_chain(label: MethodLabel, lookup: dict[str, MethodLabel] | None = None
+                ) -> list[MethodLabel]:
+    """``label`` and the labels its guess comes from (``guess_from``, followed to its end),
+    in that order; ``lookup`` (default ``SPECS``) resolves the names."""
+    lookup = SPECS if lookup is None else lookup
+    chain = [label]
+    while chain[-1].guess_from and chain[-1].guess_from not in {c.label for c in chain}:
+        chain.append(lookup[chain[-1].guess_from])
+    return chain
+
+
 def _value(text: str) -> Any:
     low = text.lower()
     if low in ("true", "false"):

@@ -10,7 +10,7 @@ import pytest
 from gaitbench.methods.scp.method import starting_point, subproblem
 from gaitbench.methods.scp.ocp import ConvexifiableOCP, Mesh
 from gaitbench.methods.scp.options import SCPOptions
-from gaitbench.methods.scp.scvx import scvx, trust_update
+from gaitbench.methods.scp.scvx import BINDING, scvx, trust_update
 from gaitbench.methods.scp.subproblem import Subproblem
 from gaitbench.problems import paper_problem
 
@@ -140,7 +140,7 @@ def test_a_stop_at_a_small_binding_trust_radius_is_confirmed_at_the_initial_radi
     hist = scvx(Subproblem(mesh), np.zeros((21, 2)), np.zeros((21, 1)), opt).history
     small = [h["J_ref"] - h["predicted"] <= opt.decrease_tol * (1 + abs(h["J_ref"]))
              for h in hist]
-    binding = [h["step"] >= 0.99 * h["trust_radius"] for h in hist]
+    binding = [h["step"] >= BINDING * h["trust_radius"] for h in hist]
     first = next(i for i, h in enumerate(hist)
                  if small[i] and binding[i] and h["trust_radius"] < opt.trust_radius)
     confirm = hist[first + 1]
