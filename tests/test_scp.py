@@ -94,6 +94,36 @@ def test_subproblem_is_the_linearisation_of_defects_and_constraints():
     np.testing.assert_allclose(g1 - g0, fd_g, rtol=1e-6, atol=1e-6)
 
 
+def test_model_is_exact_at_the_reference_and_an_exact_answer_never_predicts_a_rise():
+    """scvx docstring: L(z_r) = J(z_r), so z_r with V = d(z_r), S = g+(z_r) is feasible for
+    the subproblem and an exact (Clarabel) answer has dL = J(z_r) - L(z*) >= 0 at every
+    radius (an OSQP answer can break this, docs/scp_osqp.md). table1, N = 4, a reference
+    off the dynamics and the constraints."""
+    from gaitbench.methods.scp.scvx import merit
+
+    problem = paper_problem("table1")
+    sub = subproblem(problem, 4)
+    mesh, opt = sub.mesh, SCPOptions()
+    X, U, _ = starting_point(problem, 4, None)
+    rng = np.random.default_rng(1)
+    X = X + 0.05 * rng.standard_normal(X.shape)
+    U = np.clip(U + 0.05 * rng.standard_normal(U.shape), -1.0, 1.0)
+    X[0], X[-1] = mesh.ocp.x_start, mesh.ocp.x_end
+    lam, mu_v = 10.0, opt.virtual_quadratic
+    J, worst = merit(mesh, X, U, lam, mu_v)
+    assert worst > 1e-3  # the reference is infeasible: the penalty terms count
+    sub.set_reference(X, U, eta=0.1, lam=lam, mu=opt.prox_weight, mu_v=mu_v)
+    sub.X.value, sub.U.value = X, U
+    l1, l2 = sub.violations()
+    assert mesh.cost(U) + lam * l1 + 0.5 * mu_v * l2 == pytest.approx(J, rel=1e-12)
+    for eta in (1e-3, 1e-2, 0.1, 0.5):
+        sub.set_reference(X, U, eta=eta, lam=lam, mu=opt.prox_weight, mu_v=mu_v)
+        qp = sub.solve(dict(opt.clarabel), "CLARABEL")
+        assert qp.status == "optimal"
+        assert J - qp.predicted >= -1e-9 * (1.0 + abs(J))
+        assert J - qp.predicted > 1e-6  # and it does predict a fall here
+
+
 @pytest.mark.parametrize(("rho", "accept", "factor"),
                          [(-1.0, False, 0.5), (0.05, True, 0.5), (0.3, True, 1.0),
                           (0.9, True, 2.0)])
