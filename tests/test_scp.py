@@ -10,7 +10,7 @@ import pytest
 from gaitbench.methods.scp.method import starting_point, subproblem
 from gaitbench.methods.scp.ocp import ConvexifiableOCP, Mesh
 from gaitbench.methods.scp.options import SCPOptions
-from gaitbench.methods.scp.scvx import BINDING, scvx, trust_update
+from gaitbench.methods.scp.scvx import BINDING, merit, scvx, trust_update
 from gaitbench.methods.scp.subproblem import Subproblem
 from gaitbench.problems import paper_problem
 
@@ -99,8 +99,6 @@ def test_model_is_exact_at_the_reference_and_an_exact_answer_never_predicts_a_ri
     the subproblem and an exact (Clarabel) answer has dL = J(z_r) - L(z*) >= 0 at every
     radius (an OSQP answer can break this, docs/scp_osqp.md). table1, N = 4, a reference
     off the dynamics and the constraints."""
-    from gaitbench.methods.scp.scvx import merit
-
     problem = paper_problem("table1")
     sub = subproblem(problem, 4)
     mesh, opt = sub.mesh, SCPOptions()
