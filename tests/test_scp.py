@@ -94,6 +94,57 @@ def test_subproblem_is_the_linearisation_of_defects_and_constraints():
     np.testing.assert_allclose(g1 - g0, fd_g, rtol=1e-6, atol=1e-6)
 
 
+def test_second_order_correction_reexpands_about_the_trial_point():
+    """Subproblem.set_correction: the linearised defects and constraints equal the
+    nonlinear ones at the trial point (Xp, Up), and their derivative is still the
+    reference's Jacobian (table1, N = 4)."""
+    problem = paper_problem("table1")
+    sub = subproblem(problem, 4)
+    mesh = sub.mesh
+    X, U, _ = starting_point(problem, 4, None)
+    rng = np.random.default_rng(2)
+    Xp = X + 0.05 * rng.standard_normal(X.shape)
+    Up = U + 0.05 * rng.standard_normal(U.shape)
+    dX, dU = rng.standard_normal(X.shape), rng.standard_normal(U.shape)
+
+    def linear(Xv, Uv):
+        sub.X.value, sub.U.value = Xv, Uv
+        return sub.defect.value.copy(), sub.glin.value.copy()
+
+    sub.set_reference(X, U, eta=1.0, lam=1.0)
+    slope = [b - a for a, b in zip(linear(X, U), linear(X + dX, U + dU), strict=True)]
+    # what the correction is for: the reference's linearisation misses the defects at
+    # the trial point by its curvature
+    assert np.abs(linear(Xp, Up)[0] - mesh.defects(Xp, Up)).max() > 1e-5
+    sub.set_correction(Xp, Up)
+    d, g = linear(Xp, Up)
+    np.testing.assert_allclose(d, mesh.defects(Xp, Up), atol=1e-12)
+    np.testing.assert_allclose(g, mesh.constraints(Xp, Up), atol=1e-12)
+    moved = [b - a for a, b in zip(linear(X, U), linear(X + dX, U + dU), strict=True)]
+    for before, after in zip(slope, moved, strict=True):
+        np.testing.assert_allclose(after, before, atol=1e-12)
+
+
+def test_second_order_correction_reaches_the_same_optimum_in_fewer_iterations():
+    """SCPOptions.second_order_correction on table1, N = 20 (Clarabel, neutral start): the
+    run converges to the optimum the plain iteration reaches, a corrected step is judged
+    by its trial's predicted decrease, and fewer SCP iterations are needed (55 against 80
+    measured)."""
+    from gaitbench.methods import solve
+
+    plain = solve(paper_problem("table1"), "scp", SCPOptions(N=20))
+    soc = solve(paper_problem("table1"), "scp", SCPOptions(N=20, second_order_correction=True))
+    assert plain.success and soc.success, (plain.message, soc.message)
+    assert soc.stats["objective"] == pytest.approx(plain.stats["objective"], rel=1e-4)
+    assert plain.stats["corrections"] == 0 < soc.stats["corrections_used"]
+    corrected = [h for h in soc.history if h["correction"]]
+    assert len(corrected) == soc.stats["corrections_used"]
+    for h in corrected:
+        predicted = h["J_ref"] - h["predicted"]
+        assert h["ratio"] == pytest.approx((h["J_ref"] - h["J_new"]) / predicted)
+    assert soc.stats["iterations"] < plain.stats["iterations"]
+
+
 def test_model_is_exact_at_the_reference_and_an_exact_answer_never_predicts_a_rise():
     """scvx docstring: L(z_r) = J(z_r), so z_r with V = d(z_r), S = g+(z_r) is feasible for
     the subproblem and an exact (Clarabel) answer has dL = J(z_r) - L(z*) >= 0 at every

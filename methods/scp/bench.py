@@ -1,7 +1,7 @@
 """Benchmark: SCP against IPOPT on the same mesh NLP, and against collocation ``hard``.
 
     python -m gaitbench.methods.scp.bench [--scenarios table1 table2 obstacle] [--N 20]
-        [--solver CLARABEL] [--no-collocation]
+        [--solver CLARABEL] [--no-collocation] [--second-order-correction]
 
 One line per scenario: SCP status, iterations, QP iterations, time per SCP iteration and in
 total (canonicalisation, QP solver, linearisation), cost; IPOPT on ``reference`` (the same
@@ -149,11 +149,12 @@ def _rel(a: float, b: float) -> float:
     return (a - b) / b
 
 
-def bench_one(name: str, N: int, solver: str, collocation: bool) -> dict:
+def bench_one(name: str, N: int, solver: str, collocation: bool,
+              second_order_correction: bool = False) -> dict:
     """SCP, IPOPT on the same mesh, each started from the other's answer, and
     (optionally) collocation ``hard`` trapezoidal on one scenario."""
     problem = paper_problem(name)
-    opt = SCPOptions(N=N, solver=solver)
+    opt = SCPOptions(N=N, solver=solver, second_order_correction=second_order_correction)
     t0 = time.perf_counter()
     res = solve(problem, "scp", opt)
     scp_wall = time.perf_counter() - t0
@@ -167,7 +168,8 @@ def bench_one(name: str, N: int, solver: str, collocation: bool) -> dict:
         "scp_status": res.status, "scp_iter": st.get("iterations"),
         "qp_iter": st.get("qp_iterations"), "qp_resolves": st.get("qp_resolves"),
         "scp_total_s": st.get("total_s", scp_wall),
-        "scp_qp_s": st.get("qp_solver_s"), "scp_canon_s": st.get("canonicalisation_s"),
+        "scp_corrections": st.get("corrections"), "scp_qp_s": st.get("qp_solver_s"),
+        "scp_canon_s": st.get("canonicalisation_s"),
         "scp_lin_s": st.get("linearise_s"), "scp_cost": st.get("objective"),
         "ipopt_status": ref.status, "ipopt_iter": ref.stats["iterations"],
         "ipopt_s": ref.stats["solve_s"], "ipopt_build_s": ref.stats["build_s"],
@@ -252,10 +254,13 @@ def main(argv: list[str] | None = None) -> list[dict]:
     ap.add_argument("--N", type=int, default=20)
     ap.add_argument("--solver", default="CLARABEL", choices=["CLARABEL", "OSQP"])
     ap.add_argument("--no-collocation", action="store_true")
+    ap.add_argument("--second-order-correction", action="store_true",
+                    help="SCPOptions.second_order_correction for every SCP run")
     args = ap.parse_args(argv)
     rows = []
     for name in args.scenarios:
-        row = bench_one(name, args.N, args.solver, not args.no_collocation)
+        row = bench_one(name, args.N, args.solver, not args.no_collocation,
+                        args.second_order_correction)
         rows.append(row)
         print(" ".join(f"{k}={v:.6g}" if isinstance(v, float) else f"{k}={v}"
                        for k, v in row.items()), flush=True)

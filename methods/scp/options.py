@@ -75,6 +75,41 @@ class SCPOptions:
     model (the linearisation has none in the states); it vanishes at a stationary point.
     0.1 saves 10-30 % of the iterations; 1.0 is too strong (table1 N=20: 390 iterations,
     and to another, lower local optimum 0.0761 instead of 0.0820)."""
+    second_order_correction: bool = False
+    """When a step earns less than rho1 of its predicted decrease, correct it once before
+    the ratio test (Fletcher's second-order correction, ``Subproblem.set_correction``):
+    the subproblem is solved again with the reference's Jacobians and trust box but with
+    f and g re-expanded about the trial point, so the defects and violations that the
+    linearisation's curvature left there are removed; the corrected point replaces the
+    trial when its merit is lower, and the ratio uses the trial's predicted decrease.
+    Off by default: the documented runs and the suites use the plain iteration. Measured
+    2026-12-15, Clarabel, from ``problem.initial_guess``, one run each on the 2-core
+    machine (SCP iterations, of them corrected; plain iterations; costs; corrections are
+    extra QPs, counted in qp_iterations):
+
+        case          SOC it (corr.)   plain it   J SOC        J plain
+        table1 20      55 (31)           80      0.0819654    0.0819659
+        table2 20      35 (5)            64      0.1237210    0.1237210
+        obstacle 20    83 (52)          292      0.1316736    0.1316737
+        table5 20      68 (40)          428      0.2747850    0.2748787
+        table1 50      61 (33)           99      0.0724664    0.0724661
+        table2 50      58 (3)            67      0.1212233    0.1212235
+        obstacle 50   165 (141)         637      0.1217872    0.1211150
+        table5 50     103 (64)          813      0.2726313    0.2726320
+
+    Table V at N=50 takes 7.0 s instead of 69-81 s. Every case but one ends at the optimum
+    the plain iteration reaches (table5 N=20 a little lower, IPOPT 0.27478). The
+    exception is the obstacle at N=50: SCP stops on the decrease test at 0.1217872, 0.55 %
+    above, on the flat stretch where OSQP's plain run stopped (docs/scp_osqp.md). There
+    the exact predicted decrease is 1.0e-6 at radius 0.5, so the stop is a genuine
+    first-order one, but IPOPT from that point (exact Hessian) descends to 0.1211138 in 11
+    iterations: a nearly stationary point that a convex model cannot leave. From
+    collocation's start (``bench --second-order-correction``) the gaps to collocation are
+    those of the plain iteration (table1 N=20 -0.86 %, table2 N=20 +6.8 %, obstacle N=20
+    +5e-7, table1 N=50 -4.1 %, table2 N=50 -0.03 %, obstacle N=50 +7.7e-6) in as many or
+    fewer iterations (14, 8, 10, 49, 17, 17 against 14, 8, 10, 97, 43, 17). Tables III
+    and IV (N=50) end 'infeasible' (689 and 643 iterations; plain: 'infeasible' after
+    798, max_iter)."""
     step_tol: float = 1e-6
     """Converged when an accepted step's infinity norm is below this ..."""
     feas_tol: float = 1e-7

@@ -17,6 +17,13 @@ Trust-region update: rho < rho0: reject (z_r kept), eta /= shrink; rho0 <= rho <
 accept, eta /= shrink; rho1 <= rho < rho2: accept, eta kept; rho >= rho2: accept,
 eta *= grow (clipped to trust_max). A step that meets the decrease test below keeps eta and
 is accepted unless J rises (J(z*) > J(z_r), possible only with an inexact QP answer).
+Second-order correction (``SCPOptions.second_order_correction``): a step with
+rho < rho1 that does not meet the decrease test is corrected once before the update: the
+subproblem is solved again with f and g re-expanded about the trial point z* (the
+reference's Jacobians and trust box kept, ``Subproblem.set_correction``), and its answer
+replaces z* when J is lower there; rho is then recomputed with z*'s predicted decrease.
+The linearisation's curvature leaves second-order defects at z* that the L1 merit
+charges at lambda, and this removes them.
 Convergence: z_r feasible (max |d| and max g+ <= feas_tol) and either the predicted
 decrease dL <= decrease_tol (1 + |J|) or an accepted step with |z* - z_r|_inf <= step_tol.
 Confirmation: a small trust radius makes any predicted decrease and any step small, so
@@ -59,6 +66,7 @@ from .options import SCPOptions
 from .subproblem import Subproblem
 
 BINDING = 0.99
+_SOLVED = ("optimal", "optimal_inaccurate", "user_limit")
 """A step of at least BINDING times the trust radius counts as limited by it."""
 
 
@@ -77,15 +85,17 @@ class SCvxOutcome:
     message: str
     """Detail on a failure."""
     stats: dict = field(default_factory=dict)
-    """iterations, qp_iterations (all solves, re-solves included), qp_resolves (OSQP
-    re-solves at osqp_eps_min), canonicalisation_s, qp_solver_s, qp_wall_s, linearise_s,
-    objective, infeasibility."""
+    """iterations, qp_iterations (all solves, re-solves and corrections included),
+    qp_resolves (OSQP re-solves at osqp_eps_min), corrections (second-order correction
+    subproblems solved), corrections_used (taken), canonicalisation_s, qp_solver_s,
+    qp_wall_s, linearise_s, objective, infeasibility."""
     history: list = field(default_factory=list)
     """One dict per iteration: iter, cost, J_ref, J_new, predicted, virtual_control,
     trust_radius, penalty_weight, ratio, accepted, step, qp_iterations (re-solve
     included), qp_status, qp_eps (OSQP eps of the answer used, None for Clarabel),
     qp_accurate, confirmation (this subproblem re-checked a stopping test at the initial
-    radius)."""
+    radius), correction (the step is the second-order-corrected trial; qp_iterations
+    include the correction's)."""
 
 
 def trust_update(rho: float, eta: float, opt: SCPOptions) -> tuple[bool, float]:
@@ -149,6 +159,7 @@ def scvx(
     eta = opt.trust_radius
     history: list[dict] = []
     qp_iters, qp_solver_s, qp_wall, lin_s, compile_s, resolves = 0, 0.0, 0.0, 0.0, 0.0, 0
+    n_soc, n_soc_used = 0, 0  # second-order corrections solved, and taken
     J, worst = merit(mesh, X, U, lam, mu_v)
     dl_rel = np.inf
     status, message = "max_iter", f"no convergence in {opt.max_iter} SCP iterations"
@@ -167,7 +178,7 @@ def scvx(
             qp_wall += qp.wall_s
             compile_s += qp.compile_s
             # An inexact QP answer is still a candidate step: the ratio test judges it.
-            if qp.X is None or qp.status not in ("optimal", "optimal_inaccurate", "user_limit"):
+            if qp.X is None or qp.status not in _SOLVED:
                 break
             dL = J - qp.predicted
             J_new, worst_new = merit(mesh, qp.X, qp.U, lam, mu_v)
@@ -179,28 +190,51 @@ def scvx(
                 break
             settings = tight
             resolves += 1
-        if qp.X is None or qp.status not in ("optimal", "optimal_inaccurate", "user_limit"):
+        if qp.X is None or qp.status not in _SOLVED:
             status, message = "qp_failed", f"iteration {it}: {opt.solver} status {qp.status}"
             break
+        virtual = float(sub.linear_violation())
+        X_new, U_new = qp.X, qp.U
         rho = (J - J_new) / dL if dL > 0 else 1.0
+        corrected = False
+        if opt.second_order_correction and not small and dL > 0 and rho < opt.rho1:
+            # the defects and violations the linearisation's curvature left at the trial
+            # point, removed by one more subproblem; judged by the same predicted decrease
+            t0 = time.perf_counter()
+            sub.set_correction(qp.X, qp.U)
+            lin_s += time.perf_counter() - t0
+            soc = sub.solve(settings, opt.solver)
+            n_soc += 1
+            qp_iters += soc.iterations
+            iters_here += soc.iterations
+            qp_solver_s += soc.qp_solver_s
+            qp_wall += soc.wall_s
+            compile_s += soc.compile_s
+            if soc.X is not None and soc.status in _SOLVED:
+                J_soc, worst_soc = merit(mesh, soc.X, soc.U, lam, mu_v)
+                if J_soc < J_new:
+                    corrected, n_soc_used = True, n_soc_used + 1
+                    X_new, U_new, J_new, worst_new = soc.X, soc.U, J_soc, worst_soc
+                    rho = (J - J_new) / dL
+                    step = float(max(np.abs(X_new - X).max(), np.abs(U_new - U).max()))
         # a step meeting the decrease test is taken unless it raises J (an inexact QP answer
         # can predict a rise), and the radius is kept
         accept, eta_new = (J_new <= J, eta) if small else trust_update(rho, eta, opt)
         history.append({
-            "iter": it, "cost": mesh.cost(qp.U if accept else U), "J_ref": J, "J_new": J_new,
-            "predicted": qp.predicted, "virtual_control": float(sub.linear_violation()),
+            "iter": it, "cost": mesh.cost(U_new if accept else U), "J_ref": J, "J_new": J_new,
+            "predicted": qp.predicted, "virtual_control": virtual,
             "trust_radius": eta, "penalty_weight": lam, "ratio": rho,
             "accepted": accept, "step": step,
             "qp_iterations": iters_here, "qp_status": qp.status,
             "qp_eps": settings.get("eps_abs"), "qp_accurate": qp.accurate,
-            "confirmation": confirming,
+            "confirmation": confirming, "correction": corrected,
         })
         confirming = False
         why = ""
         if small:
             why = "predicted decrease below tolerance"
         if accept:
-            X, U, J, worst = qp.X, qp.U, J_new, worst_new
+            X, U, J, worst = X_new, U_new, J_new, worst_new
             dl_rel = max(dL, 0.0) / (1.0 + abs(J))
             if step <= opt.step_tol:
                 why = "step below tolerance"
@@ -235,5 +269,7 @@ def scvx(
         "penalty_weight": lam,
         "infeasibility": worst,
         "qp_resolves": resolves,
+        "corrections": n_soc,
+        "corrections_used": n_soc_used,
     }
     return SCvxOutcome(X, U, status == "converged", status, message, stats, history)

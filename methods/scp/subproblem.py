@@ -165,6 +165,23 @@ class Subproblem:
         self.mu.value = mu
         self.mu_v.value = mu_v
 
+    def set_correction(self, Xp: np.ndarray, Up: np.ndarray) -> None:
+        """Second-order correction of a trial point (Xp, Up) (Fletcher's SOC): keep the
+        Jacobians, trust box and weights of the last ``set_reference`` and move the affine
+        parts so that the linearised f and g equal the nonlinear ones at the trial point:
+        f ~ f(Xp, Up) + A (x - xp) + B (u - up), g likewise. A solve then returns the
+        trial step corrected for the defects and constraint violations that the
+        linearisation's curvature left at the trial point."""
+        mesh = self.mesh
+        ent = [mesh.entries(i) for i in range(len(mesh.sparsity))]
+        f = mesh.dynamics(Xp, Up)
+        self.c.value = (f - _apply(self.A.value, ent[0], Xp, f.shape[1])
+                        - _apply(self.B.value, ent[1], Up, f.shape[1]))
+        if self.glin is not None:
+            g = mesh.constraints(Xp, Up)
+            self.e.value = (g - _apply(self.G.value, ent[2], Xp, g.shape[1])
+                            - _apply(self.H.value, ent[3], Up, g.shape[1]))
+
     def violations(self) -> tuple[float, float]:
         """(sum, sum of squares) of |V| and max(0, glin) at the current variable values,
         V the linearised defect."""
