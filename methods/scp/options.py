@@ -109,7 +109,12 @@ class SCPOptions:
     +5e-7, table1 N=50 -4.1 %, table2 N=50 -0.03 %, obstacle N=50 +7.7e-6) in as many or
     fewer iterations (14, 8, 10, 49, 17, 17 against 14, 8, 10, 97, 43, 17). Tables III
     and IV (N=50) end 'infeasible' (689 and 643 iterations; plain: 'infeasible' after
-    798, max_iter)."""
+    798, max_iter). Tried before it, the same day, and not adopted: curvature in the
+    model instead, the Lagrangian Hessian of the defects and constraints (multipliers
+    from the last QP's duals) per node with its negative eigenvalues dropped: table1 N=20
+    86 iterations (plain 80), obstacle N=20 330 (292), the same optima; accepted ratios
+    stayed at 0.25-0.5 down to steps of 2e-4, the merit's charge for the trial's
+    second-order defects, which only a correction removes."""
     step_tol: float = 1e-6
     """Converged when an accepted step's infinity norm is below this ..."""
     feas_tol: float = 1e-7
