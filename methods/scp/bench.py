@@ -126,6 +126,23 @@ run above reports Solve_Succeeded and every SCP run converged.
   table2 N=20 is the one case where SCP ends above collocation from the same start (a
   local optimum 6.8 % higher); on table1 N=50 it ends 4.1 % below (its cheaper optimum
   of the runs above).
+
+With ``--second-order-correction`` (``SCPOptions.second_order_correction``; Clarabel,
+2026-12-15, N=20 and N=50, one other job on the machine) every row above keeps its
+optimum but one, in fewer SCP iterations (corrections are extra QPs):
+
+    case         SCP it (corr.)  plain  J SCP      IPOPT from SCP   SCP same start
+                                                   it  d            it  gap
+    table1 20     55 (31)         80    0.0819654   5  +2.1e-6      14  -0.86 %
+    table2 20     35 (5)          64    0.123721    6  -1.1e-6       8  +6.8 %
+    obstacle 20   83 (52)        292    0.131674    5  -1.6e-6      10  +5e-7
+    table1 50     61 (33)         99    0.0724664   6  -2.2e-5      49  -4.1 %
+    table2 50     58 (3)          67    0.121223    6  -1.0e-5      17  -0.03 %
+    obstacle 50  165 (141)       637    0.121787   11  -0.55 %      17  +7.7e-6
+
+The exception is the obstacle at N=50 from the neutral guess: it stops on the decrease
+test 0.55 % above the optimum, and IPOPT from there descends to 0.121114 in 11
+iterations (the first-order stop of a flat stretch; the options docstring).
 """
 
 from __future__ import annotations
