@@ -66,8 +66,11 @@ from .options import SCPOptions
 from .subproblem import Subproblem
 
 BINDING = 0.99
-_SOLVED = ("optimal", "optimal_inaccurate", "user_limit")
 """A step of at least BINDING times the trust radius counts as limited by it."""
+
+_SOLVED = ("optimal", "optimal_inaccurate", "user_limit")
+"""cvxpy statuses whose answer is a candidate step (an inexact one too: the ratio test
+judges it)."""
 
 
 @dataclass(frozen=True)
