@@ -114,7 +114,9 @@ class SCPOptions:
     from the last QP's duals) per node with its negative eigenvalues dropped: table1 N=20
     86 iterations (plain 80), obstacle N=20 330 (292), the same optima; accepted ratios
     stayed at 0.25-0.5 down to steps of 2e-4, the merit's charge for the trial's
-    second-order defects, which only a correction removes."""
+    second-order defects, which only a correction removes. With OSQP the correction makes
+    runs 1.7-5x faster, and the obstacle at N=50 then reaches the optimum (0.1211153,
+    361 s; docs/scp_osqp.md)."""
     step_tol: float = 1e-6
     """Converged when an accepted step's infinity norm is below this ..."""
     feas_tol: float = 1e-7
