@@ -70,6 +70,9 @@ SPECS: dict[str, MethodLabel] = {
                     {"formulation": "hard", "scheme": "lgr"},
                     description="collocation, hard constraints, Legendre-Gauss-Radau"),
         MethodLabel("scp", "scp", {}, description="sequential convex programming"),
+        MethodLabel("scp-soc", "scp", {"second_order_correction": True},
+                    description="sequential convex programming with the second-order "
+                    "correction (not in the paper suite: --methods scp-soc)"),
     )
 }
 """Every known label."""
