@@ -161,7 +161,19 @@ def scvx(
     X[0], X[-1] = mesh.ocp.x_start, mesh.ocp.x_end
     eta = opt.trust_radius
     history: list[dict] = []
-    qp_iters, qp_solver_s, qp_wall, lin_s, compile_s, resolves = 0, 0.0, 0.0, 0.0, 0.0, 0
+    spent = {"qp_iterations": 0, "canonicalisation_s": 0.0, "qp_solver_s": 0.0,
+             "qp_wall_s": 0.0}
+    lin_s, resolves = 0.0, 0
+
+    def solve(settings: dict):
+        """One subproblem solve, its QP iterations and times added to ``spent``."""
+        qp = sub.solve(settings, opt.solver)
+        spent["qp_iterations"] += qp.iterations
+        spent["canonicalisation_s"] += qp.compile_s
+        spent["qp_solver_s"] += qp.qp_solver_s
+        spent["qp_wall_s"] += qp.wall_s
+        return qp
+
     n_soc, n_soc_used = 0, 0  # second-order corrections solved, and taken
     J, worst = merit(mesh, X, U, lam, mu_v)
     dl_rel = np.inf
@@ -174,12 +186,8 @@ def scvx(
         settings = qp_settings(opt, dl_rel)
         iters_here = 0
         for _ in range(2):  # the second pass only re-solves an inexact OSQP answer
-            qp = sub.solve(settings, opt.solver)
-            qp_iters += qp.iterations
+            qp = solve(settings)
             iters_here += qp.iterations
-            qp_solver_s += qp.qp_solver_s
-            qp_wall += qp.wall_s
-            compile_s += qp.compile_s
             # An inexact QP answer is still a candidate step: the ratio test judges it.
             if qp.X is None or qp.status not in _SOLVED:
                 break
@@ -206,13 +214,9 @@ def scvx(
             t0 = time.perf_counter()
             sub.set_correction(qp.X, qp.U)
             lin_s += time.perf_counter() - t0
-            soc = sub.solve(settings, opt.solver)
+            soc = solve(settings)
             n_soc += 1
-            qp_iters += soc.iterations
             iters_here += soc.iterations
-            qp_solver_s += soc.qp_solver_s
-            qp_wall += soc.wall_s
-            compile_s += soc.compile_s
             if soc.X is not None and soc.status in _SOLVED:
                 J_soc, worst_soc = merit(mesh, soc.X, soc.U, lam, mu_v)
                 if J_soc < J_new:
@@ -261,11 +265,11 @@ def scvx(
             break
     stats = {
         "iterations": len(history),
-        "qp_iterations": qp_iters,
-        "canonicalisation_s": compile_s,
+        "qp_iterations": spent["qp_iterations"],
+        "canonicalisation_s": spent["canonicalisation_s"],
         "build_s": sub.build_s,
-        "qp_solver_s": qp_solver_s,
-        "qp_wall_s": qp_wall,
+        "qp_solver_s": spent["qp_solver_s"],
+        "qp_wall_s": spent["qp_wall_s"],
         "linearise_s": lin_s,
         "objective": mesh.cost(U),
         "penalised_objective": J,
