@@ -62,6 +62,12 @@ def _discrete_optimum(mesh: Mesh) -> tuple[np.ndarray, float]:
     return U, mesh.cost(U[:, None])
 
 
+def _linear(sub, X, U):
+    """The subproblem's linearised defects and constraints at the trajectory (X, U)."""
+    sub.X.value, sub.U.value = X, U
+    return sub.defect.value.copy(), sub.glin.value.copy()
+
+
 def test_subproblem_is_the_linearisation_of_defects_and_constraints():
     """c + A x + B u fed to the subproblem equals the defects and g at the reference and
     their central finite-difference derivative along a random direction (table1)."""
@@ -77,14 +83,10 @@ def test_subproblem_is_the_linearisation_of_defects_and_constraints():
     dX, dU = rng.standard_normal(X.shape), rng.standard_normal(U.shape)
     sub.set_reference(X, U, eta=1.0, lam=1.0)
 
-    def linear(Xv, Uv):
-        sub.X.value, sub.U.value = Xv, Uv
-        return sub.defect.value.copy(), sub.glin.value.copy()
-
-    d0, g0 = linear(X, U)
+    d0, g0 = _linear(sub, X, U)
     np.testing.assert_allclose(d0, mesh.defects(X, U), atol=1e-12)
     np.testing.assert_allclose(g0, mesh.constraints(X, U), atol=1e-12)
-    d1, g1 = linear(X + dX, U + dU)
+    d1, g1 = _linear(sub, X + dX, U + dU)
     eps = 1e-6
     fd_d = (mesh.defects(X + eps * dX, U + eps * dU)
             - mesh.defects(X - eps * dX, U - eps * dU)) / (2 * eps)
@@ -106,23 +108,22 @@ def test_second_order_correction_reexpands_about_the_trial_point():
     Xp = X + 0.05 * rng.standard_normal(X.shape)
     Up = U + 0.05 * rng.standard_normal(U.shape)
     dX, dU = rng.standard_normal(X.shape), rng.standard_normal(U.shape)
-
-    def linear(Xv, Uv):
-        sub.X.value, sub.U.value = Xv, Uv
-        return sub.defect.value.copy(), sub.glin.value.copy()
-
     sub.set_reference(X, U, eta=1.0, lam=1.0)
-    slope = [b - a for a, b in zip(linear(X, U), linear(X + dX, U + dU), strict=True)]
+
+    def slope():
+        (d0, g0), (d1, g1) = _linear(sub, X, U), _linear(sub, X + dX, U + dU)
+        return d1 - d0, g1 - g0
+
+    before = slope()
     # what the correction is for: the reference's linearisation misses the defects at
     # the trial point by its curvature
-    assert np.abs(linear(Xp, Up)[0] - mesh.defects(Xp, Up)).max() > 1e-5
+    assert np.abs(_linear(sub, Xp, Up)[0] - mesh.defects(Xp, Up)).max() > 1e-5
     sub.set_correction(Xp, Up)
-    d, g = linear(Xp, Up)
+    d, g = _linear(sub, Xp, Up)
     np.testing.assert_allclose(d, mesh.defects(Xp, Up), atol=1e-12)
     np.testing.assert_allclose(g, mesh.constraints(Xp, Up), atol=1e-12)
-    moved = [b - a for a, b in zip(linear(X, U), linear(X + dX, U + dU), strict=True)]
-    for before, after in zip(slope, moved, strict=True):
-        np.testing.assert_allclose(after, before, atol=1e-12)
+    for old, new in zip(before, slope(), strict=True):
+        np.testing.assert_allclose(new, old, atol=1e-12)
 
 
 def test_second_order_correction_reaches_the_same_optimum_in_fewer_iterations():
