@@ -81,7 +81,7 @@ class Subproblem:
         self.mesh = mesh
         ocp, K, N = mesh.ocp, mesh.K, mesh.N
         nx, nu, ng = ocp.nx, ocp.nu, ocp.ng
-        ent = [mesh.entries(i) for i in range(len(mesh.sparsity))]
+        ent = self._entries = [mesh.entries(i) for i in range(len(mesh.sparsity))]
         self.X = cp.Variable((K, nx), name="X")
         self.U = cp.Variable((K, nu), name="U")
         self.Vp = cp.Variable((N, nx), nonneg=True, name="Vp")
@@ -144,16 +144,15 @@ class Subproblem:
         """Linearise about (X, U) and write every parameter (trust radius eta, penalty
         weights lam and mu_v, proximal weight mu)."""
         lin = self.mesh.linearise(X, U)
-        ent = [self.mesh.entries(i) for i in range(len(self.mesh.sparsity))]
         f, A, B = lin[:3]
-        self.c.value = f - _apply(A, ent[0], X, f.shape[1]) - _apply(B, ent[1], U, f.shape[1])
         self.A.value = _pad(A)
         self.B.value = _pad(B)
+        g = None
         if self.glin is not None:
             g, G, H = lin[3:]
-            self.e.value = g - _apply(G, ent[2], X, g.shape[1]) - _apply(H, ent[3], U, g.shape[1])
             self.G.value = _pad(G)
             self.H.value = _pad(H)
+        self._expand_about(X, U, f, g)
         u_max = self.mesh.ocp.u_max
         self.X_lo.value = X - eta
         self.X_hi.value = X + eta
@@ -172,15 +171,19 @@ class Subproblem:
         f ~ f(Xp, Up) + A (x - xp) + B (u - up), g likewise. A solve then returns the
         trial step corrected for the defects and constraint violations that the
         linearisation's curvature left at the trial point."""
-        mesh = self.mesh
-        ent = [mesh.entries(i) for i in range(len(mesh.sparsity))]
-        f = mesh.dynamics(Xp, Up)
-        self.c.value = (f - _apply(self.A.value, ent[0], Xp, f.shape[1])
-                        - _apply(self.B.value, ent[1], Up, f.shape[1]))
-        if self.glin is not None:
-            g = mesh.constraints(Xp, Up)
-            self.e.value = (g - _apply(self.G.value, ent[2], Xp, g.shape[1])
-                            - _apply(self.H.value, ent[3], Up, g.shape[1]))
+        g = self.mesh.constraints(Xp, Up) if self.glin is not None else None
+        self._expand_about(Xp, Up, self.mesh.dynamics(Xp, Up), g)
+
+    def _expand_about(self, X: np.ndarray, U: np.ndarray, f: np.ndarray,
+                      g: np.ndarray | None) -> None:
+        """The affine parts c = f - A X - B U and e = g - G X - H U, with the Jacobian
+        parameters as set: the linearisation takes the values f, g at (X, U)."""
+        ent = self._entries
+        self.c.value = (f - _apply(self.A.value, ent[0], X, f.shape[1])
+                        - _apply(self.B.value, ent[1], U, f.shape[1]))
+        if g is not None:
+            self.e.value = (g - _apply(self.G.value, ent[2], X, g.shape[1])
+                            - _apply(self.H.value, ent[3], U, g.shape[1]))
 
     def violations(self) -> tuple[float, float]:
         """(sum, sum of squares) of |V| and max(0, glin) at the current variable values,
