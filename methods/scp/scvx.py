@@ -141,6 +141,11 @@ def qp_settings(opt: SCPOptions, dl_rel: float | None) -> dict:
     return {**opt.osqp, "eps_abs": eps, "eps_rel": eps}
 
 
+def _step(Xa: np.ndarray, Ua: np.ndarray, X: np.ndarray, U: np.ndarray) -> float:
+    """Infinity norm of the step from (X, U) to (Xa, Ua)."""
+    return float(max(np.abs(Xa - X).max(), np.abs(Ua - U).max()))
+
+
 def _stationary(worst: float, opt: SCPOptions, why: str) -> tuple[str, str]:
     """Status and message at a stationary point with max violation ``worst``."""
     if worst <= opt.feas_tol:
@@ -184,16 +189,15 @@ def scvx(
         sub.set_reference(X, U, eta, lam, opt.prox_weight, mu_v)
         lin_s += time.perf_counter() - t0
         settings = qp_settings(opt, dl_rel)
-        iters_here = 0
+        qp_before = spent["qp_iterations"]
         for _ in range(2):  # the second pass only re-solves an inexact OSQP answer
             qp = solve(settings)
-            iters_here += qp.iterations
             # An inexact QP answer is still a candidate step: the ratio test judges it.
             if qp.X is None or qp.status not in _SOLVED:
                 break
             dL = J - qp.predicted
             J_new, worst_new = merit(mesh, qp.X, qp.U, lam, mu_v)
-            step = float(max(np.abs(qp.X - X).max(), np.abs(qp.U - U).max()))
+            step = _step(qp.X, qp.U, X, U)
             small = dL <= opt.decrease_tol * (1.0 + abs(J))
             tight = qp_settings(opt, None)
             if (qp.accurate or not (small or step <= opt.step_tol)
@@ -216,14 +220,13 @@ def scvx(
             lin_s += time.perf_counter() - t0
             soc = solve(settings)
             n_soc += 1
-            iters_here += soc.iterations
             if soc.X is not None and soc.status in _SOLVED:
                 J_soc, worst_soc = merit(mesh, soc.X, soc.U, lam, mu_v)
                 if J_soc < J_new:
                     corrected, n_soc_used = True, n_soc_used + 1
                     X_new, U_new, J_new, worst_new = soc.X, soc.U, J_soc, worst_soc
                     rho = (J - J_new) / dL
-                    step = float(max(np.abs(X_new - X).max(), np.abs(U_new - U).max()))
+                    step = _step(X_new, U_new, X, U)
         # a step meeting the decrease test is taken unless it raises J (an inexact QP answer
         # can predict a rise), and the radius is kept
         accept, eta_new = (J_new <= J, eta) if small else trust_update(rho, eta, opt)
@@ -232,7 +235,7 @@ def scvx(
             "predicted": qp.predicted, "virtual_control": virtual,
             "trust_radius": eta, "penalty_weight": lam, "ratio": rho,
             "accepted": accept, "step": step,
-            "qp_iterations": iters_here, "qp_status": qp.status,
+            "qp_iterations": spent["qp_iterations"] - qp_before, "qp_status": qp.status,
             "qp_eps": settings.get("eps_abs"), "qp_accurate": qp.accurate,
             "confirmation": confirming, "correction": corrected,
         })
