@@ -117,18 +117,23 @@ def _add_report(sub) -> None:
         "environment header, from DIR/results.csv.",
         epilog="examples:\n  gaitbench report runs/paper\n"
         "  gaitbench report runs/paper --format latex > tables.tex\n"
-        "  gaitbench report runs/paper --format csv --output tables/\n",
+        "  gaitbench report runs/paper --format csv --output tables/\n"
+        "  gaitbench report runs/scp --reference collocation-hard-trap:N=50\n",
     )
     p.add_argument("dir", help="results directory (holds results.csv)")
     p.add_argument("--format", choices=["md", "latex", "csv"], default="md")
     p.add_argument("--output", help="write to this file (md, latex) or directory (csv)")
+    p.add_argument("--reference", metavar="LABEL",
+                   help="add a table of each method's cost relative to this method's, "
+                   "per scenario (the `scp` suite's reference is "
+                   "collocation-hard-trap:N=50, the same NLP on the same mesh)")
     p.set_defaults(func=_cmd_report)
 
 
 def _cmd_report(args) -> int:
     from .report import report_command
 
-    return report_command(args.dir, args.format, args.output, sys.stdout)
+    return report_command(args.dir, args.format, args.output, sys.stdout, args.reference)
 
 
 def _add_plot(sub) -> None:

@@ -17,6 +17,7 @@ from .results import CSV_NAME, read_results
 from .tables import (
     SHIFTS,
     common_solved,
+    cost_gap,
     energy_overview,
     environment_table,
     feasibility_overview,
@@ -24,7 +25,7 @@ from .tables import (
     reproduction_table,
 )
 
-NUMBER_FORMAT = {"energies": ".1f"}
+NUMBER_FORMAT = {"energies": ".1f", "cost_gap": ".5g"}
 """Format of the numbers of a table whose columns are methods (not in render.FORMATS)."""
 
 
@@ -42,10 +43,16 @@ def scenario_caption(name: str) -> str:
     return text
 
 
-def build_tables(df: pd.DataFrame, date: str) -> list[tuple[str, str, pd.DataFrame]]:
-    """(key, title, table) in report order: environment, energies per scenario, one
-    reproduction table per scenario (paper scenarios in the paper's order, then the others
-    in the order of the results), the method comparison."""
+def build_tables(df: pd.DataFrame, date: str, reference: str | None = None
+                 ) -> list[tuple[str, str, pd.DataFrame]]:
+    """(key, title, table) in report order: environment, energies per scenario, the cost
+    gap to ``reference`` (a method label; only when given), one reproduction table per
+    scenario (paper scenarios in the paper's order, then the others in the order of the
+    results), the method comparison.
+
+    Raises:
+        UsageError: ``reference`` has no run in ``df``.
+    """
     tables = [("environment", "Environment", environment_table(df, date))]
     tables.append(("energies", "Energy E (J) per scenario: the paper's and each method's "
                    "(blank: the run failed; see the next table for which are feasible)",
@@ -55,6 +62,14 @@ def build_tables(df: pd.DataFrame, date: str) -> list[tuple[str, str, pd.DataFra
                    "state, 1e-3 rad joints, 1 mm clearance, 0.1 % torque box, 8.6 N contact;"
                    " and the re-simulated heel within 1 mm of its target; blank: the run "
                    "failed)", feasibility_overview(df)))
+    if reference is not None:
+        try:
+            gap = cost_gap(df, reference)
+        except KeyError as exc:
+            raise UsageError(f"--reference: {exc.args[0]}") from None
+        tables.append(("cost_gap", f"Cost J of {reference} and each method's (J - J_ref) / "
+                       "J_ref (%): the same problem solved by each method; blank: a run "
+                       "failed", gap))
     present = list(dict.fromkeys(df["scenario"]))
     order = [s for s in PAPER_SCENARIOS if s in present] + \
         [s for s in present if s not in PAPER_SCENARIOS]
@@ -143,8 +158,10 @@ def fill_from_logs(df: pd.DataFrame, directory: str | Path) -> pd.DataFrame:
     return df
 
 
-def report_command(directory: str, fmt: str, output: str | None, out: TextIO) -> int:
-    """The ``gaitbench report`` command.
+def report_command(directory: str, fmt: str, output: str | None, out: TextIO,
+                   reference: str | None = None) -> int:
+    """The ``gaitbench report`` command (``reference``: the method label of the cost-gap
+    table, ``--reference``).
 
     Raises:
         FileNotFoundError: no such directory.
@@ -155,7 +172,7 @@ def report_command(directory: str, fmt: str, output: str | None, out: TextIO) ->
         raise UsageError(f"{directory}: no {CSV_NAME} with results (run 'gaitbench run' first)")
     path = Path(directory) / CSV_NAME
     date = dt.datetime.fromtimestamp(path.stat().st_mtime).strftime("%Y-%m-%d %H:%M")
-    tables = build_tables(fill_from_logs(df, directory), date)
+    tables = build_tables(fill_from_logs(df, directory), date, reference)
     if fmt == "csv":
         if output:
             target = output_dir(output, "--output")

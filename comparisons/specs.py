@@ -73,6 +73,11 @@ SPECS: dict[str, MethodLabel] = {
         MethodLabel("scp-soc", "scp", {"second_order_correction": True},
                     description="sequential convex programming with the second-order "
                     "correction (not in the paper suite: --methods scp-soc)"),
+        MethodLabel("scp-osqp-soc", "scp",
+                    {"solver": "OSQP", "second_order_correction": True},
+                    description="sequential convex programming on OSQP, with the "
+                    "second-order correction (the `scp` suite; 4-65x slower than on "
+                    "Clarabel, docs/scp_osqp.md)"),
     )
 }
 """Every known label."""

@@ -29,12 +29,24 @@ PAPER_METHODS = ("collocation-paper", "pmp", "pmp-continuation", "collocation-ha
                  "collocation-hard-hs", "scp")
 """The paper suite's methods; collocation-paper first, it is PMP's hybrid guess."""
 
+SCP_SCENARIOS = ("table1", "table2", "obstacle")
+"""The 4-dof paper scenarios on which issue 7 asks SCP to converge."""
+
+SCP_METHODS = ("collocation-hard-trap:N=50", "scp", "scp-soc", "scp-osqp-soc")
+"""The scp suite's methods: the same trapezoidal N=50 hard NLP (SCP's default mesh) solved
+by IPOPT and by SCP, on Clarabel with and without the second-order correction and on
+OSQP with it (plain OSQP takes 20-30 min on the obstacle and stops 0.55 % early there,
+docs/scp_osqp.md)."""
+
 SUITES: dict[str, Suite] = {
     s.name: s
     for s in (
         Suite("paper", "the six paper scenarios x PMP (hybrid, continuation), collocation "
               "(paper, hard trap/HS), SCP",
               PAPER_SCENARIOS, PAPER_METHODS),
+        Suite("scp", "Tables I, II and the obstacle as one hard trapezoidal N=50 NLP: IPOPT "
+              "(collocation-hard-trap:N=50, the reference of report --reference) against "
+              "SCP on Clarabel and on OSQP", SCP_SCENARIOS, SCP_METHODS),
         Suite("smoke", "table1 x collocation-hard-hs with N=20: a fast check of the chain",
               ("table1",), ("collocation-hard-hs:N=20",)),
     )

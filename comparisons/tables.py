@@ -163,3 +163,29 @@ def environment_table(df: pd.DataFrame, date: str) -> pd.DataFrame:
     items.append(("date", date))
     items.append(("runs", str(len(df))))
     return pd.DataFrame(items, columns=["item", "value"]).set_index("item")
+
+
+def cost_gap(df: pd.DataFrame, reference: str) -> pd.DataFrame:
+    """Per scenario (rows): the cost J (eq. 31, the evaluator's) of the ``reference``
+    method's run, then each other method's relative difference (J - J_ref) / J_ref in %
+    (negative: cheaper than the reference). NaN where either run did not converge.
+
+    Raises:
+        KeyError: no run of ``reference`` in ``df`` (the message lists the methods).
+    """
+    methods = list(dict.fromkeys(df["method"]))
+    if reference not in methods:
+        raise KeyError(f"no run of method {reference!r}; methods here: {methods}")
+    scenarios = list(dict.fromkeys(df["scenario"]))
+    ok = df["success"].fillna(False).astype(bool)
+
+    def costs(m):
+        vals = df[ok & (df["method"] == m)].set_index("scenario")["cost"]
+        return np.array([float(vals.get(s, np.nan)) for s in scenarios])
+
+    ref = costs(reference)
+    table = pd.DataFrame({f"J {reference}": ref}, index=pd.Index(scenarios, name="scenario"))
+    for m in methods:
+        if m != reference:
+            table[f"{m} (%)"] = 100.0 * (costs(m) - ref) / ref
+    return table

@@ -205,3 +205,23 @@ def test_csv_tables_into_a_used_directory_name_the_files_they_did_not_write(resu
     out = capsys.readouterr().out
     assert "1 file(s) this command did not write (kept): reproduction_far.csv" in out
     assert (target / "reproduction_far.csv").read_text() == "left from another report\n"
+
+
+def test_cost_gap_is_each_methods_cost_relative_to_the_reference(results, tmp_path, capsys):
+    """(J - J_ref) / J_ref in %, per scenario; blank where either run failed."""
+    from gaitbench.comparisons.tables import cost_gap
+
+    costs = {("table1", "A"): 0.08, ("table1", "B"): 0.09, ("table2", "A"): 0.12,
+             ("table2", "B"): 0.10}
+    df = results.copy()
+    df["cost"] = [costs[s, m] for s, m in zip(df["scenario"], df["method"], strict=True)]
+    t = cost_gap(df, "A")
+    assert list(t.columns) == ["J A", "B (%)"]
+    assert t.loc["table1", "J A"] == 0.08
+    assert t.loc["table1", "B (%)"] == pytest.approx(100 * (0.09 - 0.08) / 0.08)  # +12.5 %
+    assert math.isnan(t.loc["table2", "B (%)"])  # B failed table2: no gap, though cheaper
+    write_results(tmp_path, df)
+    assert main(["report", str(tmp_path), "--reference", "A"]) == 0
+    assert "| table1 | 0.08 | 12.5 |" in capsys.readouterr().out
+    assert main(["report", str(tmp_path), "--reference", "Z"]) == 2
+    assert "--reference: no run of method 'Z'" in capsys.readouterr().err

@@ -18,6 +18,7 @@ import pytest
 from gaitbench.comparisons import specs
 from gaitbench.comparisons.cli import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_USAGE, main
 from gaitbench.comparisons.results import COLUMNS, read_results
+from gaitbench.comparisons.suites import SUITES, select
 from gaitbench.logs import read
 from gaitbench.methods import registry
 from gaitbench.problems import Solution, SolveResult, get_scenario, paper_problem
@@ -362,3 +363,18 @@ def test_the_row_and_its_log_name_the_same_commit(fake, tmp_path):
     else:
         assert row["commit"] == full[:7] + ("+dirty" if full.endswith("+dirty") else "")
         assert run["git_commit_source"] in ("package", "working directory")
+
+
+
+@pytest.mark.parametrize("name", sorted(SUITES))
+def test_every_suite_names_scenarios_and_labels_that_build(name):
+    """A typo in a suite's label or option fails here, not after a long run has started:
+    every label parses and each override reaches the method's options."""
+    sel = select([name])
+    assert [ref for ref, _ in sel.scenarios] == list(SUITES[name].scenarios)
+    for text in sel.methods:
+        label = specs.parse_label(text)
+        opts = specs.build_options(label)
+        for key, value in label.options.items():
+            got = getattr(opts, key)
+            assert getattr(got, "value", got) == value, (text, key)
