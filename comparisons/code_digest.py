@@ -9,7 +9,10 @@ its scenario must be, ``Scenario.digest``). The digest of a method label covers:
   method, and of every method its guess comes from (``MethodLabel.guess_from``, followed
   to its end: ``pmp`` starts from ``collocation-paper``, so collocation's code is in
   ``pmp``'s digest);
-- the comparison modules that build and run a job (labels, guesses, jobs);
+- the comparison modules that build and run a job (labels, guesses, jobs), the table of
+  labels (``specs.SPECS``) excepted: of it, only the label's own entry and those of its
+  guess chain (method, options, guess) count, so adding or changing one label leaves
+  the rows of the others valid;
 - the versions of Python and of the numerical packages (casadi, numpy, scipy, cvxpy, osqp,
   clarabel).
 
@@ -33,6 +36,9 @@ from .specs import guess_chain
 _SHARED_PACKAGES = ("gaitbench.problems", "gaitbench.logs")
 _SHARED_MODULES = ("gaitbench.comparisons.specs", "gaitbench.comparisons.guess",
                    "gaitbench.comparisons.jobs", "gaitbench.comparisons.results")
+_LABEL_TABLES = {"gaitbench.comparisons.specs.py": ("SPECS",)}
+"""Module-level tables of labels left out of a file's digest; ``label_digest`` adds the
+entries a row depends on."""
 _NUMERICAL = ("casadi", "numpy", "scipy", "cvxpy", "osqp", "clarabel")
 DIGEST_CHARS = 12
 """Hex characters kept (48 bits)."""
@@ -51,12 +57,24 @@ def _strip_docstrings(tree: ast.AST) -> ast.AST:
     return tree
 
 
+def _drop_assignments(tree: ast.Module, names: tuple[str, ...]) -> ast.Module:
+    """``tree`` without its module-level assignments to any of ``names``."""
+    def assigns(stmt):
+        targets = stmt.targets if isinstance(stmt, ast.Assign) else (
+            [stmt.target] if isinstance(stmt, ast.AnnAssign) else [])
+        return any(isinstance(t, ast.Name) and t.id in names for t in targets)
+    tree.body = [s for s in tree.body if not assigns(s)]
+    return tree
+
+
 @functools.cache
-def _file_digest(path: Path) -> str:
-    """Digest of one source file's syntax tree (of its bytes if it does not parse)."""
+def _file_digest(path: Path, drop: tuple[str, ...] = ()) -> str:
+    """Digest of one source file's syntax tree without its docstrings and its module-level
+    assignments to the names in ``drop`` (of its bytes if it does not parse)."""
     data = path.read_bytes()
     try:
-        text = ast.dump(_strip_docstrings(ast.parse(data, filename=str(path))))
+        tree = _drop_assignments(ast.parse(data, filename=str(path)), drop)
+        text = ast.dump(_strip_docstrings(tree))
     except (SyntaxError, ValueError):
         return hashlib.sha256(data).hexdigest()
     return hashlib.sha256(text.encode()).hexdigest()
@@ -121,7 +139,8 @@ def _digest(methods: frozenset[str]) -> str:
         files.update(_method_files(method))
     h = hashlib.sha256(versions(_NUMERICAL).encode())
     for key in sorted(files):
-        h.update(f"\0{key}\0{_file_digest(files[key])}".encode())
+        digest = _file_digest(files[key], _LABEL_TABLES.get(key, ()))
+        h.update(f"\0{key}\0{digest}".encode())
     return h.hexdigest()[:DIGEST_CHARS]
 
 
@@ -134,5 +153,9 @@ def code_digest(methods: Iterable[str]) -> str:
 
 def label_digest(label: str, specs: dict) -> str:
     """``code_digest`` of a label's method and its guess chain (``specs``: label ->
-    ``MethodLabel``)."""
-    return code_digest(methods_of(label, specs))
+    ``MethodLabel``), with the method, options and guess of each label of the chain (its
+    name and description do not count)."""
+    chain = [(s.method, sorted((k, repr(v)) for k, v in s.options.items()), s.guess_from)
+             for s in guess_chain(specs[label], specs)]
+    h = hashlib.sha256(f"{code_digest(methods_of(label, specs))}\0{chain!r}".encode())
+    return h.hexdigest()[:DIGEST_CHARS]

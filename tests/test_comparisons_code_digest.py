@@ -28,8 +28,9 @@ def test_a_run_depends_on_the_code_of_its_guess_chain():
     pmp, alone, colloc = (cd.code_digest(m) for m in (["pmp", "collocation"], ["pmp"],
                                                         ["collocation"]))
     assert len({pmp, alone, colloc}) == 3
-    assert cd.label_digest("collocation-hard-hs", SPECS) == colloc \
-        == cd.label_digest("collocation-paper", SPECS)
+    # the same code, other options: two digests
+    assert cd.label_digest("collocation-hard-hs", SPECS) != cd.label_digest(
+        "collocation-paper", SPECS)
 
 
 def test_the_digest_covers_every_source_file_of_the_problem_and_the_method():
@@ -39,3 +40,23 @@ def test_the_digest_covers_every_source_file_of_the_problem_and_the_method():
     assert "gaitbench.methods.collocation/method.py" in files
     assert "gaitbench.methods.registry.py" in files
     assert not any(key.startswith("gaitbench.methods.scp") for key in files)
+
+
+def test_a_label_table_entry_counts_for_its_own_rows_only():
+    """Adding a label leaves every other label's digest as it was; changing a label's
+    options, or those of the label its guess comes from, changes its digest."""
+    import dataclasses
+
+    from gaitbench.comparisons.specs import MethodLabel
+
+    before = {lab: cd.label_digest(lab, SPECS) for lab in ("scp", "pmp", "collocation-paper")}
+    more = {**SPECS, "scp-new": MethodLabel("scp-new", "scp", {"N": 20})}
+    assert {lab: cd.label_digest(lab, more) for lab in before} == before
+    assert cd.label_digest("scp-new", more) != before["scp"]
+    renamed = {**SPECS, "scp": dataclasses.replace(SPECS["scp"], description="other")}
+    assert cd.label_digest("scp", renamed) == before["scp"]
+    paper = SPECS["collocation-paper"]
+    changed = {**SPECS, "collocation-paper": dataclasses.replace(
+        paper, options={**paper.options, "N": 40})}
+    assert cd.label_digest("collocation-paper", changed) != before["collocation-paper"]
+    assert cd.label_digest("pmp", changed) != before["pmp"]  # its guess changed

@@ -27,6 +27,9 @@ CALLS: list[tuple[str, str, str | None]] = []
 """(scenario, method, scenario of the guess) per call of a fake method in this process."""
 GUESSES: list[SolveResult] = []
 """The guesses fake methods received (when not None)."""
+INTERRUPT_ON: set[str] = set()
+"""Scenarios on which a fake method raises KeyboardInterrupt (a user's Ctrl-C). Not an
+option: a label whose options change is a different run (its code digest changes)."""
 
 
 @dataclass(frozen=True)
@@ -35,12 +38,10 @@ class FakeOptions:
 
     N: int = 11
     """Nodes of the neutral guess."""
-    interrupt_on: str = ""
-    """Scenario on which to raise KeyboardInterrupt (a user's Ctrl-C)."""
 
 
 def _guess(problem, options, guess):
-    if problem.name == options.interrupt_on:
+    if problem.name in INTERRUPT_ON:
         raise KeyboardInterrupt
     CALLS.append((problem.name, "fake-guess", guess.scenario if guess else None))
     if guess is not None:
@@ -106,13 +107,14 @@ def test_each_run_is_a_row_and_a_failure_is_a_row(fake, tmp_path, capsys):
     assert sum(line.startswith("[") for line in lines) == 4
 
 
-def test_resume_after_an_interrupted_run(fake, tmp_path, monkeypatch, capsys):
+def test_resume_after_an_interrupted_run(fake, tmp_path, capsys):
     out = tmp_path / "r"
     args = ["run", "table1", "table2", "--methods", "fake", "--out", str(out)]
-    stop = specs.MethodLabel("fake", "fake-guess", {"N": 11, "interrupt_on": "table2"})
-    with monkeypatch.context() as m:
-        m.setitem(specs.SPECS, "fake", stop)
+    INTERRUPT_ON.add("table2")
+    try:
         assert main(args) == EXIT_INTERRUPTED
+    finally:
+        INTERRUPT_ON.clear()
     assert list(read_results(out)["run_id"]) == ["table1__fake"]
     first = read_results(out)
     CALLS.clear()
