@@ -91,6 +91,7 @@ def provenance() -> dict[str, str | int | None]:
         "ipopt_version": ipopt_version(),
         "cvxpy_version": _version("cvxpy"),
         "osqp_version": _version("osqp"),
+        "clarabel_version": _version("clarabel"),
         "mcap_version": _version("mcap"),
         "cpu": cpu(),
         "cpu_count": os.cpu_count(),

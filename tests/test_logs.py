@@ -103,7 +103,7 @@ def test_round_trip_of_the_method_nodes(table1, tmp_path):
         True, "converged", 1, 1.25)
     assert run["motion_source"] == "nodes" and run["energy_J"] is None
     for key in ("gaitbench_version", "git_commit", "casadi_version", "ipopt_version",
-                "cvxpy_version", "osqp_version", "cpu", "schema_version"):
+                "cvxpy_version", "osqp_version", "clarabel_version", "cpu", "schema_version"):
         assert key in run
     assert log.metadata["scenario"] == plain(table1.scenario.to_dict())
     source = Path(table1.scenario.source)
