@@ -125,16 +125,21 @@ def common_solved(df: pd.DataFrame) -> pd.DataFrame:
     return solved.reindex(columns=methods).dropna()
 
 
+def _converged(df: pd.DataFrame, column: str) -> dict[str, pd.Series]:
+    """Per method (in the results' order): ``column`` of its converged runs, indexed by
+    scenario (a scenario the method failed is missing)."""
+    ok = df["success"].fillna(False).astype(bool)
+    return {m: df[ok & (df["method"] == m)].set_index("scenario")[column]
+            for m in dict.fromkeys(df["method"])}
+
+
 def feasibility_overview(df: pd.DataFrame) -> pd.DataFrame:
     """Per scenario (rows) and method (columns): the evaluator's feasibility verdict on
     the runs that succeeded (NA where the run failed or has no verdict), to read beside
     ``energy_overview``."""
     scenarios = list(dict.fromkeys(df["scenario"]))
-    methods = list(dict.fromkeys(df["method"]))
-    ok = df["success"].fillna(False).astype(bool)
     table = pd.DataFrame(index=pd.Index(scenarios, name="scenario"))
-    for m in methods:
-        vals = df[ok & (df["method"] == m)].set_index("scenario")["feasible"]
+    for m, vals in _converged(df, "feasible").items():
         table[m] = pd.array([vals.get(s, pd.NA) for s in scenarios], dtype="boolean")
     return table
 
@@ -143,13 +148,10 @@ def energy_overview(df: pd.DataFrame) -> pd.DataFrame:
     """Energy E (J) per scenario (rows, in the results' order): the paper's, then each
     method's where it succeeded (NaN where it failed)."""
     scenarios = list(dict.fromkeys(df["scenario"]))
-    methods = list(dict.fromkeys(df["method"]))
-    ok = df["success"].fillna(False).astype(bool)
     table = pd.DataFrame(index=pd.Index(scenarios, name="scenario"))
     table["paper"] = [float(df.loc[df["scenario"] == s, "paper_energy_J"].iloc[0])
                       for s in scenarios]
-    for m in methods:
-        vals = df[ok & (df["method"] == m)].set_index("scenario")["energy_J"]
+    for m, vals in _converged(df, "energy_J").items():
         table[m] = [float(vals.get(s, np.nan)) for s in scenarios]
     return table
 
@@ -173,19 +175,13 @@ def cost_gap(df: pd.DataFrame, reference: str) -> pd.DataFrame:
     Raises:
         KeyError: no run of ``reference`` in ``df`` (the message lists the methods).
     """
-    methods = list(dict.fromkeys(df["method"]))
-    if reference not in methods:
-        raise KeyError(f"no run of method {reference!r}; methods here: {methods}")
     scenarios = list(dict.fromkeys(df["scenario"]))
-    ok = df["success"].fillna(False).astype(bool)
-
-    def costs(m):
-        vals = df[ok & (df["method"] == m)].set_index("scenario")["cost"]
-        return np.array([float(vals.get(s, np.nan)) for s in scenarios])
-
-    ref = costs(reference)
+    costs = {m: np.array([float(vals.get(s, np.nan)) for s in scenarios])
+             for m, vals in _converged(df, "cost").items()}
+    if reference not in costs:
+        raise KeyError(f"no run of method {reference!r}; methods here: {list(costs)}")
+    ref = costs.pop(reference)
     table = pd.DataFrame({f"J {reference}": ref}, index=pd.Index(scenarios, name="scenario"))
-    for m in methods:
-        if m != reference:
-            table[f"{m} (%)"] = 100.0 * (costs(m) - ref) / ref
+    for m, J in costs.items():
+        table[f"{m} (%)"] = 100.0 * (J - ref) / ref
     return table
