@@ -14,6 +14,7 @@ from .errors import UsageError
 from .paths import note_other_files, output_dir
 from .render import to_latex, to_markdown
 from .results import CSV_NAME, read_results
+from .specs import SPECS
 from .tables import (
     SHIFTS,
     common_solved,
@@ -43,16 +44,37 @@ def scenario_caption(name: str) -> str:
     return text
 
 
+def canonical_order(df: pd.DataFrame) -> pd.DataFrame:
+    """The rows of ``df`` in a fixed order, whatever order the runs finished in: paper
+    scenarios in the paper's order, then the others in the order of the results; within
+    a scenario the methods in the order of ``specs.SPECS`` (a label with overrides after
+    its plain label, by text; unknown labels last, by text). So a report's rows and
+    columns do not move between two runs of one suite on several workers."""
+    present = list(dict.fromkeys(df["scenario"]))
+    scenarios = [s for s in PAPER_SCENARIOS if s in present] + \
+        [s for s in present if s not in PAPER_SCENARIOS]
+    known = list(SPECS)
+
+    def method_key(label: str) -> tuple[int, bool, str]:
+        base = label.partition(":")[0]
+        return (known.index(base) if base in known else len(known), label != base, label)
+
+    methods = sorted(dict.fromkeys(df["method"]), key=method_key)
+    key = (df["scenario"].map(scenarios.index) * len(methods)
+           + df["method"].map(methods.index))
+    return df.iloc[key.argsort(kind="stable")].reset_index(drop=True)
+
+
 def build_tables(df: pd.DataFrame, date: str, reference: str | None = None
                  ) -> list[tuple[str, str, pd.DataFrame]]:
     """(key, title, table) in report order: environment, energies per scenario, the cost
     gap to ``reference`` (a method label; only when given), one reproduction table per
-    scenario (paper scenarios in the paper's order, then the others in the order of the
-    results), the method comparison.
+    scenario, the method comparison; scenarios and methods in ``canonical_order``.
 
     Raises:
         UsageError: ``reference`` has no run in ``df``.
     """
+    df = canonical_order(df)
     tables = [("environment", "Environment", environment_table(df, date))]
     tables.append(("energies", "Energy E (J) per scenario: the paper's and each method's "
                    "(blank: the run failed; see the next table for which are feasible)",
@@ -70,10 +92,7 @@ def build_tables(df: pd.DataFrame, date: str, reference: str | None = None
         tables.append(("cost_gap", f"Cost J of {reference} and each method's (J - J_ref) / "
                        "J_ref (%): the same problem solved by each method; blank: a run "
                        "failed", gap))
-    present = list(dict.fromkeys(df["scenario"]))
-    order = [s for s in PAPER_SCENARIOS if s in present] + \
-        [s for s in present if s not in PAPER_SCENARIOS]
-    for scenario in order:
+    for scenario in dict.fromkeys(df["scenario"]):
         caption = scenario_caption(scenario)
         tables.append((f"reproduction_{scenario}",
                        f"Reproduction: {scenario}" + (f": {caption}" if caption else ""),

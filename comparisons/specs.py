@@ -47,6 +47,9 @@ class MethodLabel:
 SPECS: dict[str, MethodLabel] = {
     s.label: s
     for s in (
+        MethodLabel("collocation-paper", "collocation",
+                    {"formulation": "paper", "scheme": "hermite-simpson"},
+                    description="collocation of the paper's penalised problem (eq. 32), HS"),
         MethodLabel("pmp", "pmp", {"guess": "costate"}, "collocation-paper",
                     "PMP shooting (paper section 4) from collocation-paper's states and "
                     "multipliers (hybrid guess)"),
@@ -57,9 +60,6 @@ SPECS: dict[str, MethodLabel] = {
                     "(passive-motion embedding, torque bounds widened 5x), then walked to "
                     "the target step, bounds, r, eps and obstacle height (5-dof systems "
                     "compiled)"),
-        MethodLabel("collocation-paper", "collocation",
-                    {"formulation": "paper", "scheme": "hermite-simpson"},
-                    description="collocation of the paper's penalised problem (eq. 32), HS"),
         MethodLabel("collocation-hard-trap", "collocation",
                     {"formulation": "hard", "scheme": "trapezoidal"},
                     description="collocation, hard constraints, trapezoidal"),
@@ -80,7 +80,7 @@ SPECS: dict[str, MethodLabel] = {
                     "Clarabel, docs/scp_osqp.md)"),
     )
 }
-"""Every known label."""
+"""Every known label, in the order reports list them (``report.canonical_order``)."""
 
 
 def guess_chain(label: MethodLabel, lookup: dict[str, MethodLabel] | None = None

@@ -225,3 +225,21 @@ def test_cost_gap_is_each_methods_cost_relative_to_the_reference(results, tmp_pa
     assert "| table1 | 0.08 | 12.5 |" in capsys.readouterr().out
     assert main(["report", str(tmp_path), "--reference", "Z"]) == 2
     assert "--reference: no run of method 'Z'" in capsys.readouterr().err
+
+
+def test_tables_do_not_depend_on_the_order_the_runs_finished_in(results):
+    """Workers finish in any order: the report lists paper scenarios in the paper's order
+    and methods in the label table's (overrides after their plain label, unknown last)."""
+    from gaitbench.comparisons.report import canonical_order
+
+    shuffled = frame(results.to_dict("records")[::-1])
+    for (k1, _, t1), (k2, _, t2) in zip(build_tables(results, "d"),
+                                        build_tables(shuffled, "d"), strict=True):
+        assert k1 == k2
+        pd.testing.assert_frame_equal(t1, t2)
+    rows = [_row(s, m, True, 1.0, 1, 1, 1, 0, 0, 70.6)
+            for s, m in [("table2", "scp"), ("table1", "zz"), ("table1", "pmp:N=5"),
+                         ("table1", "scp"), ("table1", "pmp"), ("table1", "collocation-paper")]]
+    order = canonical_order(frame(rows))
+    assert list(order["scenario"]) == ["table1"] * 5 + ["table2"]
+    assert list(order["method"])[:5] == ["collocation-paper", "pmp", "pmp:N=5", "scp", "zz"]
