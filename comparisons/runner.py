@@ -202,4 +202,7 @@ def run_suite(args, out_stream: TextIO | None = None, err: TextIO | None = None)
     failed = int((~table[table["run_id"].isin(wanted)]["success"].fillna(False)).sum())
     print(f"gaitbench run: {len(rows)} run(s) now, {failed} of {len(wanted)} failed in the "
           f"selection; results in {out / 'results.csv'}", file=out_stream, flush=True)
+    ref = sel.reference if sel.reference in {lab.label for lab in labels} else None
+    print(f"gaitbench run: tables: gaitbench report {out}"
+          + (f" --reference {ref}" if ref else ""), file=out_stream, flush=True)
     return 1 if failed else 0

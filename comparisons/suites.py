@@ -23,6 +23,9 @@ class Suite:
     """Paper scenario names or scenario files."""
     methods: tuple[str, ...]
     """Method labels (see specs.SPECS), optionally with overrides."""
+    reference: str | None = None
+    """The label whose cost the others are compared with (``gaitbench report
+    --reference``), for a suite that poses one problem to several methods."""
 
 
 PAPER_METHODS = ("collocation-paper", "pmp", "pmp-continuation", "collocation-hard-trap",
@@ -46,7 +49,8 @@ SUITES: dict[str, Suite] = {
               PAPER_SCENARIOS, PAPER_METHODS),
         Suite("scp", "Tables I, II and the obstacle as one hard trapezoidal N=50 NLP: IPOPT "
               "(collocation-hard-trap:N=50, the reference of report --reference) against "
-              "SCP on Clarabel and on OSQP", SCP_SCENARIOS, SCP_METHODS),
+              "SCP on Clarabel and on OSQP", SCP_SCENARIOS, SCP_METHODS,
+              reference=SCP_METHODS[0]),
         Suite("smoke", "table1 x collocation-hard-hs with N=20: a fast check of the chain",
               ("table1",), ("collocation-hard-hs:N=20",)),
     )
@@ -63,6 +67,8 @@ class Selection:
     """(reference passed to the workers: paper name or file path, parsed scenario)."""
     methods: tuple[str, ...]
     """Default method labels."""
+    reference: str | None = None
+    """The suite's ``Suite.reference`` (None for scenarios given one by one)."""
 
 
 def select(targets: list[str]) -> Selection:
@@ -79,7 +85,7 @@ def select(targets: list[str]) -> Selection:
     if len(targets) == 1 and targets[0] in SUITES:
         suite = SUITES[targets[0]]
         refs = suite.scenarios
-        name, methods = suite.name, suite.methods
+        name, methods, reference = suite.name, suite.methods, suite.reference
     else:
         for t in targets:
             if t in SUITES:
@@ -89,7 +95,7 @@ def select(targets: list[str]) -> Selection:
                     f"{t!r} is not a suite {sorted(SUITES)}, a paper scenario "
                     f"{list(PAPER_SCENARIOS)} or an existing scenario file"
                 )
-        refs, name, methods = tuple(targets), "custom", PAPER_METHODS
+        refs, name, methods, reference = tuple(targets), "custom", PAPER_METHODS, None
     scenarios = []
     seen = set()
     for ref in refs:
@@ -99,4 +105,4 @@ def select(targets: list[str]) -> Selection:
         seen.add(sc.name)
         ref = ref if ref in PAPER_SCENARIOS else str(Path(ref).resolve())
         scenarios.append((ref, sc))
-    return Selection(name, tuple(scenarios), tuple(methods))
+    return Selection(name, tuple(scenarios), tuple(methods), reference)

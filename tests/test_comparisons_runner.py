@@ -380,3 +380,17 @@ def test_every_suite_names_scenarios_and_labels_that_build(name):
         for key, value in label.options.items():
             got = getattr(opts, key)
             assert getattr(got, "value", got) == value, (text, key)
+
+
+def test_a_suite_with_a_reference_says_how_to_report_against_it(fake, tmp_path, capsys,
+                                                                 monkeypatch):
+    from gaitbench.comparisons.suites import Suite
+
+    monkeypatch.setitem(SUITES, "mini", Suite("mini", "", ("table1",), ("fake", "fake-chained"),
+                                              reference="fake"))
+    out = tmp_path / "r"
+    assert main(["run", "mini", "--out", str(out)]) == 0
+    assert f"tables: gaitbench report {out} --reference fake\n" in capsys.readouterr().out
+    # the reference not run: no --reference to offer
+    assert main(["run", "mini", "--methods", "fake:N=5", "--out", str(tmp_path / "s")]) == 0
+    assert f"tables: gaitbench report {tmp_path / 's'}\n" in capsys.readouterr().out
