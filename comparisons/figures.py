@@ -18,6 +18,7 @@ import pandas as pd
 from .errors import UsageError
 from .paths import note_other_files, output_dir
 from .results import read_results
+from .tables import canonical_order
 
 STICK_FRAMES = 7
 """Postures drawn per stick diagram."""
@@ -293,6 +294,7 @@ def plot_command(directory: str, out: str | None, stream: TextIO) -> int:
     df = read_results(d)
     if df.empty:
         raise UsageError(f"{directory}: no results.csv with results (run 'gaitbench run' first)")
+    df = canonical_order(df)
     target = output_dir(out, "--out") if out else d / "figures"
     written: list[Path] = []
     for scenario, rows in df.groupby("scenario", sort=False):

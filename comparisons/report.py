@@ -14,9 +14,9 @@ from .errors import UsageError
 from .paths import note_other_files, output_dir
 from .render import to_latex, to_markdown
 from .results import CSV_NAME, read_results
-from .specs import SPECS
 from .tables import (
     SHIFTS,
+    canonical_order,
     common_solved,
     cost_gap,
     energy_overview,
@@ -42,27 +42,6 @@ def scenario_caption(name: str) -> str:
     if sc.obstacle_height:
         text += f", obstacle {sc.obstacle_height:g} m"
     return text
-
-
-def canonical_order(df: pd.DataFrame) -> pd.DataFrame:
-    """The rows of ``df`` in a fixed order, whatever order the runs finished in: paper
-    scenarios in the paper's order, then the others in the order of the results; within
-    a scenario the methods in the order of ``specs.SPECS`` (a label with overrides after
-    its plain label, by text; unknown labels last, by text). So a report's rows and
-    columns do not move between two runs of one suite on several workers."""
-    present = list(dict.fromkeys(df["scenario"]))
-    scenarios = [s for s in PAPER_SCENARIOS if s in present] + \
-        [s for s in present if s not in PAPER_SCENARIOS]
-    known = list(SPECS)
-
-    def method_key(label: str) -> tuple[int, bool, str]:
-        base = label.partition(":")[0]
-        return (known.index(base) if base in known else len(known), label != base, label)
-
-    methods = sorted(dict.fromkeys(df["method"]), key=method_key)
-    key = (df["scenario"].map(scenarios.index) * len(methods)
-           + df["method"].map(methods.index))
-    return df.iloc[key.argsort(kind="stable")].reset_index(drop=True)
 
 
 def build_tables(df: pd.DataFrame, date: str, reference: str | None = None

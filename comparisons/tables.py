@@ -20,6 +20,10 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from gaitbench.problems import PAPER_SCENARIOS
+
+from .specs import SPECS
+
 SHIFTS = {"setup_s": 0.1, "solve_s": 0.1, "iterations": 10.0}
 """Shift s per metric: 0.1 s for times, 10 iterations (small values do not dominate)."""
 
@@ -30,6 +34,28 @@ def shifted_geometric_mean(values, shift: float) -> float:
     if x.size == 0 or np.isnan(x).all():
         return float("nan")
     return float(np.exp(np.mean(np.log(x + shift))) - shift)
+
+
+def canonical_order(df: pd.DataFrame) -> pd.DataFrame:
+    """The rows of ``df`` in a fixed order, whatever order the runs finished in: paper
+    scenarios in the paper's order, then the others in the order of the results; within
+    a scenario the methods in the order of ``specs.SPECS`` (a label with overrides after
+    its plain label, by text; unknown labels last, by text). So the report's rows and
+    columns and the figures' curves and colours do not move between two runs of one
+    suite on several workers."""
+    present = list(dict.fromkeys(df["scenario"]))
+    scenarios = [s for s in PAPER_SCENARIOS if s in present] + \
+        [s for s in present if s not in PAPER_SCENARIOS]
+    known = list(SPECS)
+
+    def method_key(label: str) -> tuple[int, bool, str]:
+        base = label.partition(":")[0]
+        return (known.index(base) if base in known else len(known), label != base, label)
+
+    methods = sorted(dict.fromkeys(df["method"]), key=method_key)
+    key = (df["scenario"].map(scenarios.index) * len(methods)
+           + df["method"].map(methods.index))
+    return df.iloc[key.argsort(kind="stable")].reset_index(drop=True)
 
 
 def reproduction_table(df: pd.DataFrame, scenario: str) -> pd.DataFrame:

@@ -230,7 +230,7 @@ def test_cost_gap_is_each_methods_cost_relative_to_the_reference(results, tmp_pa
 def test_tables_do_not_depend_on_the_order_the_runs_finished_in(results):
     """Workers finish in any order: the report lists paper scenarios in the paper's order
     and methods in the label table's (overrides after their plain label, unknown last)."""
-    from gaitbench.comparisons.report import canonical_order
+    from gaitbench.comparisons.tables import canonical_order
 
     shuffled = frame(results.to_dict("records")[::-1])
     for (k1, _, t1), (k2, _, t2) in zip(build_tables(results, "d"),
