@@ -2,7 +2,7 @@
 boundary-data choices makes them infeasible (a diagnosis for the notes, not a scenario change).
 
     python -m gaitbench.methods.collocation.contact_diagnosis
-        [--groups base q1 q2 q3 q4 fine warm walk ends] [--only LABEL-SUBSTRING ...]
+        [--groups base q1 q2 q3 q4 q5 fine warm walk ends] [--only LABEL-SUBSTRING ...]
 
 Every line is one hard Hermite-Simpson N = 100 solve (torque box |Q_i| <= 150 N m, N_A >= 0,
 N_B >= 0 as hard path constraints, the default homotopy start) of a variant of a paper
@@ -25,6 +25,7 @@ Variants (groups):
   kept, the hip travel changes by < 3 mm), and with the hip travel v-bar T scaled by 0.9
   and 1.1 (the hip-travel rule of problems/problem.py::stance_angles places it).
 - q4: Tables I and V under shifts, for contrast.
+- q5: Table II and the obstacle (the same end data) under shifts, for contrast.
 - fine: Table IV at -0.75 / -0.25 deg, Table I at -0.25 / +0.25 deg.
 - walk (not in the default groups; ~10 min): Table IV's q1 shift walked from -1.0 deg
   towards 0 in 0.1 deg steps, each solve started from the last success (multipliers
@@ -87,6 +88,18 @@ every success is <= 1e-6. "fail" statuses are IPOPT's local verdicts after the h
     q4 table5 -0.5          100.60 77.58   5.9 12.2  ok                   115    3.0    83.5  0.3 B
     q4 table5 +0.5          101.60 78.58  13.7  7.3  Infeasible (0.0075) 3729  348.0
     q4 table5 +2.0          103.10 80.08  25.5  0.1  Infeasible (inf)    1980   61.5
+    q5 table2 -0.50         110.09 74.75   1.0  9.1  ok                   103    1.2   444.4  0.9 A
+    q5 table2 -0.25         110.34 75.00   3.4  7.4  ok                   113    2.5   168.9  4.1 A
+    q5 table2 +0.00         110.59 75.25   5.8  5.8  ok                    57    0.9    93.7  0.5 B
+    q5 table2 +0.25         110.84 75.50   8.1  4.1  ok                   148    3.0   166.7  1.7 A
+    q5 table2 +0.50         111.09 75.75  10.5  2.4  Infeasible (0.316)  3027   69.6
+    q5 table2 +1.00         heel-touch out of reach (-0.9 mm)
+    q5 obstacle -0.50       110.09 74.75   1.0  9.1  ok                    59    1.1   714.9  2.0 A
+    q5 obstacle -0.25       110.34 75.00   3.4  7.4  ok                    85    1.5   136.3  0 *
+    q5 obstacle +0.00       110.59 75.25   5.8  5.8  ok                    82    1.0   107.8  0.3 B
+    q5 obstacle +0.25       110.84 75.50   8.1  4.1  ok                   226    3.7   287.9  1.3 A
+    q5 obstacle +0.50       111.09 75.75  10.5  2.4  Infeasible (inf)    1377   24.4
+    q5 obstacle +1.00       heel-touch out of reach (-0.9 mm)
     warm t4 as is <- -1.0                            MaxIter (0.075)     4723  271.1
     warm t4 as is <- -0.5                            MaxIter (0.075)     4680  293.0
     warm t4 -0.5 <- -1.0                             ok                   165    6.2   638.1   28 A
@@ -100,6 +113,17 @@ active joint of the successes: table1 32 26 17 30; table5 92 63 90 79 107; t3 he
 travel x0.9 114 122 151 151 77; t1 -0.25 37 99 151 22; +0.25 52 40 49 51; warm t1 +0.5
 70 150 150 150; t5 -0.5 97 50 92 56 62. warm t3 <- heel-down: a different NLP (q5 bound),
 so the homotopy from the re-sampled heel-down motion; it solved no s (inf).
+
+(* no contact violation; the largest, clearance, 6e-6 m.) Group q5 was measured later
+(2026-12-15 14:38-14:45 UTC, commit 0fa862d plus this group, load under 1, this module
+only; two runs, the same iterations and energies, wall times within 40 %; the +0.00 lines
+from the second). On the fine grid the evaluator finds Table II's -0.5, -0.25 and +0.25 deg
+motions and the obstacle's -0.5 deg motion infeasible, not by contact but by the torque
+box: 0.12-0.43 % over Q_max between nodes, where the torques switch at the box (peak |Q|
+131 150 150 80 at Table II -0.5 deg); the obstacle's -0.25 and +0.25 deg motions are
+feasible. Table II's -0.25 deg optimum (J = 0.2594) is a worse local optimum than a motion
+that is feasible for it: the obstacle's -0.25 deg optimum (J = 0.1369) meets every
+constraint of Table II as well.
 
 The heel-down Table III motion (q5 <= 20) uses the knee bound: q5 reaches +20.0 deg at
 t = 0.08 s (a counter-flexion), which q5 <= 0 forbids. End rates of the swing hip and knee
@@ -116,9 +140,13 @@ not the extra dof (the locked ankle fails too, as is and at -1 deg); it is our q
 placement: the equal-reach rule puts q1 just outside a narrow window that solves. Both
 ends shifted by -1.0 / -0.75 / -0.5 deg give E = 144 / 270 / 638 J, -0.25 and 0 (and
 +0.5 .. +2) fail, travel x0.9 solves at 478 J; the as-is data also fail when started from
-either solved neighbour (warm). Tables I and V are as sensitive: Table I solves at -0.25 /
-0 / +0.25 deg (E = 103 / 50 / 52 J) and fails cold at -0.5 and +0.5 (+0.5 solves from the
-as-is motion, E = 243 J); Table V solves at -0.5 / 0 and fails at +0.5, +2. So with hard
+either solved neighbour (warm). Tables I, II, V and the obstacle are as sensitive: Table I
+solves at -0.25 / 0 / +0.25 deg (E = 103 / 50 / 52 J) and fails cold at -0.5 and +0.5
+(+0.5 solves from the as-is motion, E = 243 J); Table II solves at -0.5 / -0.25 / 0 /
++0.25 deg (E = 444 / 169 / 94 / 167 J) and fails at +0.5, the obstacle likewise (E = 715 /
+136 / 108 / 288 J); Table V solves at -0.5 / 0 and fails at +0.5, +2. Of the placements
+measured, our rule's gives the lowest E on Tables I, II and the obstacle, not on Table V
+(-0.5 deg: 83.5 J against 99.8 J). So with hard
 contact constraints, feasibility and E hinge on sub-degree q1 placement in every case:
 the hip-travel rule leaves the swing leg 4-13 mm from straight at both ends, where the
 swing hip and knee end rates that eq. (16)-(17) derive from dq1 change steeply with q1.
@@ -150,6 +178,8 @@ SHIFTS_III_IV = (-4.0, -2.0, -1.0, -0.5, 0.5, 1.0, 2.0, 4.0)
 """q1 shifts (deg) of group q3."""
 SHIFTS_I_V = (-2.0, -0.5, 0.5, 2.0)
 """q1 shifts (deg) of group q4."""
+SHIFTS_II = (-0.5, -0.25, 0.0, 0.25, 0.5, 1.0)
+"""q1 shifts (deg) of group q5."""
 TRAVEL_SCALES = (0.9, 1.1)
 """Hip-travel factors of group q3."""
 OPTIONS = CollocationOptions(formulation="hard", scheme="hermite-simpson", N=100)
@@ -194,6 +224,10 @@ def variants(groups):
     if "q4" in groups:
         for name, sc in (("table1", base["table1"]), ("table5", base["table5_flexed_knee"])):
             out += [(f"{name} q1 {d:+.1f} deg", shifted(sc, d)) for d in SHIFTS_I_V]
+    if "q5" in groups:
+        for name in ("table2", "obstacle"):
+            sc = paper_problem(name).scenario
+            out += [(f"{name} q1 {d:+.2f} deg", shifted(sc, d)) for d in SHIFTS_II]
     if "fine" in groups:
         out += [(f"table4 q1 {d:+.2f} deg", shifted(t4, d)) for d in (-0.75, -0.25)]
         out += [(f"table1 q1 {d:+.2f} deg", shifted(base["table1"], d)) for d in (-0.25, 0.25)]
@@ -318,8 +352,10 @@ def ends_lines():
 
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--groups", nargs="+", default=["base", "q1", "q2", "q3", "q4", "fine", "warm"],
-                    choices=["base", "q1", "q2", "q3", "q4", "fine", "warm", "walk", "ends"])
+    ap.add_argument("--groups", nargs="+",
+                    default=["base", "q1", "q2", "q3", "q4", "q5", "fine", "warm"],
+                    choices=["base", "q1", "q2", "q3", "q4", "q5", "fine", "warm", "walk",
+                             "ends"])
     ap.add_argument("--only", nargs="+", default=None,
                     help="solve only the variants whose label contains one of these strings")
     args = ap.parse_args(argv)
