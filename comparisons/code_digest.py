@@ -5,10 +5,15 @@ its scenario must be, ``Scenario.digest``). The digest of a method label covers:
 
 - the shared problem (``gaitbench.problems``: model, constraints, evaluator and its
   tolerances) and the log writer (``gaitbench.logs``);
-- the method registry (``gaitbench.methods``' own modules) and the package of the label's
-  method, and of every method its guess comes from (``MethodLabel.guess_from``, followed
-  to its end: ``pmp`` starts from ``collocation-paper``, so collocation's code is in
-  ``pmp``'s digest);
+- the method registry (``gaitbench.methods``' own modules) and, of the package of the
+  label's method and of every method its guess comes from (``MethodLabel.guess_from``,
+  followed to its end: ``pmp`` starts from ``collocation-paper``, so collocation's code is
+  in ``pmp``'s digest), the modules a solve can reach: the package's ``__init__`` and its
+  run function's module, and every module of ``gaitbench.methods`` that these import,
+  at any depth, function-level imports included (``_reachable``). A benchmark or
+  diagnosis script of the package that the method never imports
+  (``methods/collocation/bench.py``) is left out, so editing it leaves finished runs
+  valid;
 - the comparison modules that build and run a job (labels, guesses, jobs), the table of
   labels (``specs.SPECS``) excepted: of it, only the label's own entry and those of its
   guess chain (method, options, guess) count, so adding or changing one label leaves
@@ -99,9 +104,75 @@ def _module_files(name: str, *, package: bool) -> dict[str, Path]:
     return {f"{name}.py": path}
 
 
+def _module_path(name: str) -> Path | None:
+    """Source file of module ``name`` inside ``gaitbench.methods`` (None if there is none)."""
+    import gaitbench.methods as root
+
+    parts = name.split(".")
+    if parts[:2] != ["gaitbench", "methods"]:
+        return None
+    base = Path(root.__file__).parent.joinpath(*parts[2:])
+    for path in (base / "__init__.py", base.with_suffix(".py")):
+        if path.is_file():
+            return path
+    return None
+
+
+def _imported(name: str, path: Path) -> set[str]:
+    """Absolute names of every module that ``path`` (module ``name``) imports, anywhere in
+    the file, with the submodule candidates of ``from X import a`` (``X.a``)."""
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    out: set[str] = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Import):
+            out.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")
+                base = base[: len(base) - (node.level - 1)]
+                target = ".".join(base + ([node.module] if node.module else []))
+            else:
+                target = node.module or ""
+            out.add(target)
+            out.update(f"{target}.{alias.name}" for alias in node.names)
+    return out
+
+
+def _reachable(start: Iterable[str]) -> dict[str, Path]:
+    """Modules of ``gaitbench.methods`` reachable by imports from ``start`` (names), with
+    every parent package (importing a submodule runs its package's ``__init__``)."""
+    todo, seen = list(start), {}
+    while todo:
+        name = todo.pop()
+        if name in seen:
+            continue
+        path = _module_path(name)
+        if path is None:
+            continue
+        seen[name] = path
+        parts = name.split(".")
+        todo += [".".join(parts[:k]) for k in range(3, len(parts))]
+        todo += sorted(_imported(name, path))
+    return seen
+
+
+def _key(name: str) -> str:
+    """``gaitbench.methods.collocation/method.py`` for module ``...collocation.method``:
+    the key of ``_module_files`` (a package's files under its name)."""
+    path = _module_path(name)
+    parts = name.split(".")
+    if len(parts) <= 2:
+        return f"{name}.py"
+    package = ".".join(parts[:3])
+    root = _module_path(package)
+    if root is None or root.name != "__init__.py":
+        return f"{name}.py"
+    return f"{package}/{path.relative_to(root.parent).as_posix()}"
+
+
 def _method_files(method: str) -> dict[str, Path]:
-    """The registry's modules and the package (or, outside gaitbench, the module) of
-    ``method``'s run function."""
+    """The registry's modules and, of the package (or, outside gaitbench, the module) of
+    ``method``'s run function, the modules a solve can reach (``_reachable``)."""
     from gaitbench.methods import registry
     from gaitbench.methods.registry import MethodError
 
@@ -113,7 +184,9 @@ def _method_files(method: str) -> dict[str, Path]:
              **_module_files(registry.__name__, package=False)}
     parts = module.split(".")
     if parts[:2] == ["gaitbench", "methods"] and len(parts) >= 3:
-        files.update(_module_files(".".join(parts[:3]), package=True))
+        reach = _reachable([".".join(parts[:3]), module])
+        files.update({_key(name): path for name, path in reach.items()
+                      if name.count(".") >= 2})
     else:
         files.update(_module_files(module, package=False))
     return files

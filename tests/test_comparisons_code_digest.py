@@ -42,6 +42,46 @@ def test_the_digest_covers_every_source_file_of_the_problem_and_the_method():
     assert not any(key.startswith("gaitbench.methods.scp") for key in files)
 
 
+def test_a_script_the_method_never_imports_is_not_in_its_digest():
+    """Benchmarks and diagnoses of a method package (run with ``python -m``) are left out;
+    every module they need from the package is still in, found through the imports."""
+    colloc = cd._method_files("collocation")
+    assert "gaitbench.methods.collocation/bench.py" not in colloc
+    assert "gaitbench.methods.collocation/contact_diagnosis.py" not in colloc
+    assert "gaitbench.methods.collocation/pointfuns.py" in colloc  # via biped.py
+    scp = cd._method_files("scp")
+    assert "gaitbench.methods.scp/reference.py" not in scp  # the IPOPT reference of bench.py
+    assert "gaitbench.methods.scp/subproblem.py" in scp
+    assert "gaitbench.methods.pmp/bench.py" not in cd._method_files("pmp")
+
+
+def test_every_method_module_a_solve_loads_is_in_the_digest():
+    """The static import closure misses nothing that runs: a fresh process solves with
+    collocation and SCP and lists the gaitbench.methods modules it loaded."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "from gaitbench.methods import solve\n"
+        "from gaitbench.methods.collocation import CollocationOptions\n"
+        "from gaitbench.methods.scp.options import SCPOptions\n"
+        "from gaitbench.problems import paper_problem\n"
+        "p = paper_problem('table1')\n"
+        "solve(p, 'collocation', CollocationOptions(N=10, scheme='trapezoidal'))\n"
+        "solve(p, 'scp', SCPOptions(N=10, max_iter=2))\n"
+        "import gaitbench.methods.pmp\n"
+        "print(' '.join(m for m in sys.modules if m.startswith('gaitbench.methods.')))\n"
+    )
+    loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            check=True).stdout.split()
+    files = {**cd._method_files("collocation"), **cd._method_files("scp"),
+             **cd._method_files("pmp")}
+    assert any(m.startswith("gaitbench.methods.collocation.") for m in loaded)
+    for module in loaded:
+        assert cd._key(module) in files, module
+
+
 def test_a_label_table_entry_counts_for_its_own_rows_only():
     """Adding a label leaves every other label's digest as it was; changing a label's
     options, or those of the label its guess comes from, changes its digest."""
