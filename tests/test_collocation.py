@@ -152,8 +152,9 @@ _HARD_FAILS = {
     "at s = 0.09 (IPOPT Infeasible_Problem_Detected below), the stance hip at 150 N m over "
     "94 % of the swing; with every Q_max = 400 N m it converges on its mesh (hips and swing "
     "knee at 400 N m, E = 1513 J; not fine-grid feasible), at 300 N m it stops at "
-    "s = 0.006 (bench.py --torque-limits); the heel-up knee under q5 <= 0 is what fails "
-    "(contact_diagnosis.py)",
+    "s = 0.006 (bench.py --torque-limits), and walked down from 400 N m its mesh "
+    "solutions end near 310 N m (docs/results.md); the heel-up knee under q5 <= 0 is what "
+    "fails (contact_diagnosis.py)",
     "table4_swing_ankle": "measured: with Q_max = 150 N m the homotopy stops at s = 0.075; "
     "with every Q_max = 300 N m it converges on its mesh (stance ankle and both hips at "
     "300 N m, E = 1031 J; not fine-grid feasible), at 250 N m it stops at s = 0.003 "
