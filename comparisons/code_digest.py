@@ -158,16 +158,14 @@ def _reachable(start: Iterable[str]) -> dict[str, Path]:
 
 def _key(name: str) -> str:
     """``gaitbench.methods.collocation/method.py`` for module ``...collocation.method``:
-    the key of ``_module_files`` (a package's files under its name)."""
-    path = _module_path(name)
+    the key of ``_module_files`` (a package's files under its name, a module as
+    ``name.py``)."""
     parts = name.split(".")
-    if len(parts) <= 2:
-        return f"{name}.py"
     package = ".".join(parts[:3])
-    root = _module_path(package)
+    root = _module_path(package) if len(parts) > 2 else None
     if root is None or root.name != "__init__.py":
         return f"{name}.py"
-    return f"{package}/{path.relative_to(root.parent).as_posix()}"
+    return f"{package}/{_module_path(name).relative_to(root.parent).as_posix()}"
 
 
 def _method_files(method: str) -> dict[str, Path]:
