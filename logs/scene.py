@@ -3,7 +3,7 @@
 Axes: the paper's sagittal plane (X0 forward, Y0 up, eq. 1) is drawn in Foxglove's z-up
 world as x = X0, z = Y0, y = 0; the paper's Z0 (out of the plane) is Foxglove's -y, so a link
 at absolute angle theta is the rotation by theta about -y. Frame ``world`` has its origin on
-the ground under the stance ankle (the model's origin O). One scene is drawn per sample (at
+the ground under the stance ankle (the model frame's origin). One scene is drawn per sample (at
 most ``MAX_SCENE_FRAMES``, evenly thinned): ground, obstacle curve phi (eq. 24), stance foot,
 legs, trunk, swing foot, and the normal forces N_A, N_B as arrows at the heel and toe.
 """

@@ -1,8 +1,9 @@
 """End conditions of the swing (paper eqs. 16-21): from a scenario's data to full states.
 
-At toe-off the swing toe D is on the ground at x = -L and still (eq. 16, the paper's "C^i"
-in the sentence after it is a misprint for D^i); at heel-touch the swing heel C is on the
-ground at x = L - l and still (eq. 17). The trunk has the absolute angle alpha and no
+At toe-off the swing toe D is on the ground at x = x_O - L and still (eq. 16, the paper's
+"C^i" in the sentence after it is a misprint for D^i); at heel-touch the swing heel C is on
+the ground at x = x_O + L - l and still (eq. 17); x_O is where the paper's origin O lies
+(``Scenario.origin``). The trunk has the absolute angle alpha and no
 absolute rate at both ends (eq. 19); q1, q2, q6 and their rates are given (eqs. 20-21).
 That leaves q3 (from eq. 19) and the swing hip and knee q4, q5, found by a two-link
 inverse kinematics with a chosen knee branch, and their rates, from a 2x2 linear system.
@@ -39,7 +40,9 @@ class EndData:
     point: str
     """'D' (swing toe, toe-off) or 'C' (swing heel, heel-touch)."""
     x: float
-    """Horizontal position of that point (eq. 16: -L; eq. 17: L - l)."""
+    """Horizontal position of that point in the model frame, whose origin is under the
+    stance ankle (eq. 16: x_O - L; eq. 17: x_O + L - l, x_O the paper's O,
+    ``problem.origin_x``)."""
     q1: float
     dq1: float
     q2: float

@@ -38,7 +38,8 @@ def _e_perp(theta):
 class FullModel:
     """Kinematics and dynamics of the 6-joint chain standing on the flat stance foot.
 
-    The origin O is the ground point under the stance ankle (see docs/choices.md), so
+    The frame's origin is the ground point under the stance ankle (the paper's O of eqs.
+    16-17 is placed in it by ``Scenario.origin``, docs/choices.md), so
     O1 = (0, h) with h the ankle height, the stance heel A = (heel_x, 0), toe B = (toe_x, 0).
 
     Functions (all SX, inputs named as listed):

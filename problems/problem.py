@@ -21,16 +21,25 @@ from .model import BipedModel, full_model
 from .scenario import Scenario
 
 
+def origin_x(scenario: Scenario) -> float:
+    """Horizontal position (m, model frame: 0 under the stance ankle) of the origin O of
+    eqs. (16)-(17) that ``scenario.origin`` names."""
+    foot = full_model().params.foot
+    return {"stance_toe": foot.toe_x, "stance_ankle": 0.0}[scenario.origin]
+
+
 def end_data(scenario: Scenario, q1: tuple[float, float]) -> tuple[EndData, EndData]:
-    """The data of eqs. (16)-(21) at toe-off and heel-touch for given stance-ankle angles."""
+    """The data of eqs. (16)-(21) at toe-off and heel-touch for given stance-ankle angles:
+    the swing toe D at x_O - L, the swing heel C at x_O + L - l (x_O: ``origin_x``)."""
     sc = scenario
     foot_length = full_model().params.foot.length
+    x0 = origin_x(sc)
     start = EndData(
-        "D", -sc.step_length, q1[0], sc.dq1[0], sc.q2[0], sc.dq2[0], sc.q6[0], sc.dq6[0],
+        "D", x0 - sc.step_length, q1[0], sc.dq1[0], sc.q2[0], sc.dq2[0], sc.q6[0], sc.dq6[0],
         sc.alpha, sc.knee[0],
     )
     end = EndData(
-        "C", sc.step_length - foot_length, q1[1], sc.dq1[1], sc.q2[1], sc.dq2[1], sc.q6[1],
+        "C", x0 + sc.step_length - foot_length, q1[1], sc.dq1[1], sc.q2[1], sc.dq2[1], sc.q6[1],
         sc.dq6[1], sc.alpha, sc.knee[1],
     )
     return start, end
@@ -128,6 +137,13 @@ class Problem:
         # Collision zone from D^i to C^f (section 5.1.2); flat ground when h = 0.
         self.obstacle_start = self.start_data.x
         self.obstacle_span = self.end_data.x - self.start_data.x
+        if self.obstacle_span <= 0.0:
+            raise BoundaryError(
+                f"{label}: field 'step.length_m' = {sc.step_length:g} m: eqs. (16)-(17) put "
+                f"the heel-touch heel 2 L - l = {self.obstacle_span:.4f} m ahead of the "
+                f"toe-off toe; the step must be longer than half the foot, "
+                f"{f.params.foot.length / 2:g} m"
+            )
         self.obstacle_coeffs = obstacle_coefficients(
             self.obstacle_span, sc.obstacle_peak * self.obstacle_span, sc.obstacle_height
         )

@@ -31,6 +31,12 @@ DEFAULT_BETA_DEG = 0.0
 """Locked swing ankle: neutral, the sole perpendicular to the shin (docs/choices.md)."""
 DEFAULT_BOUNDS_DEG = {5: (-120.0, 20.0)}
 """Joint bounds of eq. (22), 1-based joint -> (min, max) deg; the swing knee only."""
+ORIGINS = ("stance_toe", "stance_ankle")
+"""Readings of the origin O of eqs. (16)-(17) (``Scenario.origin``)."""
+DEFAULT_ORIGIN = "stance_toe"
+"""O at the stance toe B: the only reading in which (16)-(17) reposition the swing foot
+symmetrically about the stance foot, L behind it at toe-off and L ahead at heel-touch
+(docs/choices.md)."""
 
 
 @dataclass(frozen=True)
@@ -86,6 +92,11 @@ class Scenario:
     """Stance-ankle rate at toe-off and heel-touch (rad/s), eq. (20)."""
     active: tuple[int, ...]
     """Active joints, 0-based (joint i of the paper is i - 1)."""
+    origin: str = DEFAULT_ORIGIN
+    """Where the origin O of eqs. (16)-(17) is, the point from which the swing toe's L
+    (toe-off) and the swing heel's L - l (heel-touch) are measured: 'stance_toe' (the
+    stance toe B) or 'stance_ankle' (the ground point under the stance ankle, the reading
+    of commits before 2026-12-15 16:00 UTC); docs/choices.md."""
     hip_speed: float = math.nan
     """Mean horizontal hip speed over the swing, v-bar (m/s): fixes the hip travel v-bar T
     from which q1 at both ends follows (docs/choices.md). Required unless q1 is given."""
@@ -275,6 +286,7 @@ def parse_scenario(data: dict[str, Any], source: str = "<dict>") -> Scenario:
     speed = step.optional_number("mean_speed_kmh")
     if speed is not None and speed <= 0:
         raise ScenarioError(f"{_where(source, 'step.mean_speed_kmh')} must be > 0, got {speed}")
+    origin = step.string("origin", DEFAULT_ORIGIN, ORIGINS)
     step.check_unknown()
 
     jt = top.table("joints")
@@ -389,7 +401,7 @@ def parse_scenario(data: dict[str, Any], source: str = "<dict>") -> Scenario:
 
     return Scenario(
         name=name, title=title, step_length=L, duration=T, dq1=dq1, active=active,
-        hip_speed=math.nan if speed is None else speed / 3.6, q1=q1,
+        origin=origin, hip_speed=math.nan if speed is None else speed / 3.6, q1=q1,
         q2=q2, dq2=dq2, q6=q6, dq6=dq6, alpha=alpha, knee=knee, torque_max=tmax, xi=xi,
         bounds=bounds, clearance_points=tuple(pts_raw), obstacle_height=obstacle_height,
         obstacle_peak=obstacle_peak, penalty=penalty, paper=paper, source=source, notes=notes,

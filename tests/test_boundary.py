@@ -19,11 +19,38 @@ def test_end_states_meet_eqs_16_to_21(paper, full):
 
 
 def test_toe_off_toe_and_heel_touch_heel_are_on_the_ground_at_the_right_place(paper):
+    """Eqs. (16)-(17) with O at the stance toe B (the scenarios' origin = "stance_toe")."""
     L, l = paper.scenario.step_length, 0.2
     _, _, _, D, _ = paper.model.points(paper.x0[: paper.n])
     _, _, C, _, _ = paper.model.points(paper.xf[: paper.n])
-    np.testing.assert_allclose(np.array(D).ravel(), [-L, 0.0], atol=1e-12)  # OD . X0 + L = 0
-    np.testing.assert_allclose(np.array(C).ravel(), [L - l, 0.0], atol=1e-12)  # OC . X0 = L - l
+    O = np.array([paper.model.full.toe_x, 0.0])  # the stance toe B in the model frame
+    np.testing.assert_allclose(np.array(D).ravel() - O, [-L, 0.0], atol=1e-12)  # OD.X0 + L = 0
+    np.testing.assert_allclose(np.array(C).ravel() - O, [L - l, 0.0], atol=1e-12)  # = L - l
+
+
+def test_the_swing_foot_lands_as_far_ahead_of_the_stance_foot_as_it_started_behind(paper):
+    """The symmetry that fixes O at the stance toe (docs/choices.md): the swing toe starts L
+    behind the stance toe and the swing heel lands L ahead of the stance heel."""
+    full = paper.model.full
+    L = paper.scenario.step_length
+    _, _, _, D, _ = paper.model.points(paper.x0[: paper.n])
+    _, _, C, _, _ = paper.model.points(paper.xf[: paper.n])
+    assert full.toe_x - float(D[0]) == pytest.approx(L, abs=1e-12)
+    assert float(C[0]) - full.heel_x == pytest.approx(L, abs=1e-12)
+
+
+def test_the_earlier_reading_puts_the_swing_toe_L_behind_the_stance_ankle(paper):
+    """origin = "stance_ankle" (the reading before 2026-12-15 16:00 UTC) is kept selectable."""
+    from dataclasses import replace
+
+    from gaitbench.problems import Problem
+
+    old = Problem(replace(paper.scenario, origin="stance_ankle"))
+    L, l = paper.scenario.step_length, 0.2
+    _, _, _, D, _ = old.model.points(old.x0[: old.n])
+    _, _, C, _, _ = old.model.points(old.xf[: old.n])
+    np.testing.assert_allclose(np.array(D).ravel(), [-L, 0.0], atol=1e-12)
+    np.testing.assert_allclose(np.array(C).ravel(), [L - l, 0.0], atol=1e-12)
 
 
 def test_end_momenta_are_p_equals_M_qdot(paper):

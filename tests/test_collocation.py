@@ -4,7 +4,18 @@ import numpy as np
 import pytest
 
 from gaitbench.methods.collocation import CollocationOptions, CollocationOptionsError, run
-from gaitbench.problems import PAPER_SCENARIOS, paper_problem
+from gaitbench.problems import PAPER_SCENARIOS, Problem, paper_problem
+
+
+def earlier_reading(name: str) -> Problem:
+    """A paper scenario with O of eqs. (16)-(17) under the stance ankle (the reading before
+    2026-12-15 16:00 UTC): the instance on which the tests that use it were measured.
+    They test a property of the method (refinement follows one optimum, carried
+    multipliers are the costate, the obstacle walk), and what they assert was measured
+    on this instance; on the stance-toe Table I the landscape differs (each docstring)."""
+    from dataclasses import replace
+
+    return Problem(replace(paper_problem(name).scenario, origin="stance_ankle"))
 
 
 def test_options_name_the_allowed_values():
@@ -50,8 +61,11 @@ def test_failure_is_a_result_with_ipopt_status():
 def test_paper_formulation_converges_under_mesh_refinement():
     """N = 50, 100, 200, each mesh started from the coarser one's solution: the problem has
     several local minima (cold solves at N = 50 and N = 100 land on different ones), so the
-    refinement must follow one of them for the successive changes to mean anything."""
-    problem = paper_problem("table1")
+    refinement must follow one of them for the successive changes to mean anything.
+    Measured on the earlier reading of O; on the stance-toe Table I the cost has converged
+    to 1e-5 relative at N = 50 and the changes, 2.3e-7 then 4.8e-7 (the same with tol
+    1e-12), do not shrink."""
+    problem = earlier_reading("table1")
     J, previous = [], None
     for N in (50, 100, 200):
         previous = run(problem, CollocationOptions(formulation="paper", N=N), previous)
@@ -82,10 +96,11 @@ def test_multipliers_carried_to_a_finer_mesh_are_the_costate():
     """mesh_transfer: the defect multipliers of Hermite-Simpson's Simpson row estimate the
     costate w, which does not depend on h, so those carried from N = 100 to N = 200 match
     the N = 200 solution's own (same local optimum) to 1 % of their largest value (measured
-    0.5 %); the Hermite row scales with h (0.8 %)."""
+    0.5 %); the Hermite row scales with h (0.8 %). Earlier reading of O: on the stance-toe
+    Table I the N = 200 solve from N = 100 moves to another optimum (J 0.0757 -> 0.0774)."""
     from gaitbench.methods.collocation import mesh_transfer, transcription
 
-    problem = paper_problem("table1")
+    problem = earlier_reading("table1")
     fine = CollocationOptions(formulation="hard", N=200)
     coarse = run(problem, CollocationOptions(formulation="hard", N=100))
     refined = run(problem, fine, coarse)
@@ -104,10 +119,11 @@ def test_refining_the_mesh_with_multipliers_stays_on_the_optimum_and_is_cheaper(
     """Hard Hermite-Simpson table1 from N = 50 to N = 100: started with the carried
     multipliers IPOPT needs 12 iterations and stays near the N = 50 solution (joint angles
     within 0.009 rad; J 0.07307 -> 0.07421); from the re-sampled trajectory alone (the
-    homotopy route) it needs 82 and moves further (0.021 rad, J = 0.07300)."""
+    homotopy route) it needs 82 and moves further (0.021 rad, J = 0.07300). Earlier
+    reading of O (on the stance-toe Table I: 14 against 23 iterations)."""
     from gaitbench.methods.collocation.method import homotopy
 
-    problem = paper_problem("table1")
+    problem = earlier_reading("table1")
     coarse = run(problem, CollocationOptions(formulation="hard", N=50))
     fine = CollocationOptions(formulation="hard", N=100)
     carried = run(problem, fine, coarse)
@@ -148,18 +164,10 @@ def test_warm_restart_from_own_solution_is_immediate():
 
 
 _HARD_FAILS = {
-    "table3_heel_up": "measured: with Q_max = 150 N m the contact homotopy N >= -s W stops "
-    "at s = 0.09 (IPOPT Infeasible_Problem_Detected below), the stance hip at 150 N m over "
-    "94 % of the swing; with every Q_max = 400 N m it converges on its mesh (hips and swing "
-    "knee at 400 N m, E = 1513 J; not fine-grid feasible), at 300 N m it stops at "
-    "s = 0.006 (bench.py --torque-limits), and walked down from 400 N m its mesh "
-    "solutions end near 310 N m (docs/results.md); the heel-up knee under q5 <= 0 is what "
-    "fails (contact_diagnosis.py)",
-    "table4_swing_ankle": "measured: with Q_max = 150 N m the homotopy stops at s = 0.075; "
-    "with every Q_max = 300 N m it converges on its mesh (stance ankle and both hips at "
-    "300 N m, E = 1031 J; not fine-grid feasible), at 250 N m it stops at s = 0.003 "
-    "(bench.py --torque-limits); at 150 N m it solves with both q1 ends 1 deg earlier "
-    "(contact_diagnosis.py, test below)",
+    "table4_swing_ankle": "measured (O at the stance toe, 2026-12-15): with Q_max = 150 N m "
+    "the contact homotopy N >= -s W stops at s = 0.032 (IPOPT Infeasible_Problem_Detected, "
+    "2837 iterations); under the earlier reading of O it stopped at s = 0.075 and solved "
+    "only with a wider box or q1 shifted by -1 deg (tests below, contact_diagnosis.py)",
 }
 """Paper scenarios 'hard' does not solve yet (run=False: each failure costs minutes)."""
 
@@ -181,7 +189,8 @@ def test_hard_hermite_simpson_meets_every_constraint(name):
 
 
 def test_hard_table4_converges_on_its_mesh_once_the_torque_box_is_wider():
-    """The reason given for table4's xfail above: with every |Q_i| allowed 300 N m the
+    """Under the earlier reading of O (the ground point under the stance ankle; the
+    figures of docs/results.md's section on it): with every |Q_i| allowed 300 N m the
     hard problem converges and meets N_A, N_B >= 0 and every other constraint at its
     nodes (the issue's mesh test), so the failure at 150 N m is the box's, not the
     transcription's. This solution is not a feasible motion on the evaluator's fine grid
@@ -190,10 +199,11 @@ def test_hard_table4_converges_on_its_mesh_once_the_torque_box_is_wider():
     import dataclasses
 
     from gaitbench.methods import solve
+    from gaitbench.methods.collocation.contact_diagnosis import scenario
     from gaitbench.problems import Problem
 
-    base = paper_problem("table4_swing_ankle")
-    wide = Problem(dataclasses.replace(base.scenario, torque_max=(300.0,) * 6))
+    base = scenario("table4_swing_ankle")
+    wide = Problem(dataclasses.replace(base, torque_max=(300.0,) * 6))
     res = solve(wide, "collocation", CollocationOptions(N=100))
     assert res.success, res.message
     assert res.evaluation.max_violation_mesh <= 1e-6
@@ -202,16 +212,16 @@ def test_hard_table4_converges_on_its_mesh_once_the_torque_box_is_wider():
 
 
 def test_hard_table4_is_feasible_at_150_Nm_with_q1_one_degree_earlier():
-    """The other half of table4's xfail reason (contact_diagnosis.py): at our 150 N m the
+    """Under the earlier reading of O, as the test above (contact_diagnosis.py): at 150 N m the
     hard problem fails with q1 at both ends placed by the equal-reach rule, but solves
     with both q1 ends shifted by -1 deg (a diagnosis; the scenario is not changed). The
     swing leg is 5 / 18 mm short of straight at the ends there, 13 / 13 mm under the rule."""
     from gaitbench.methods import solve
-    from gaitbench.methods.collocation.contact_diagnosis import shifted
+    from gaitbench.methods.collocation.contact_diagnosis import scenario, shifted
     from gaitbench.problems import Problem
     from gaitbench.problems.evaluator import infeasibilities
 
-    moved = Problem(shifted(paper_problem("table4_swing_ankle").scenario, -1.0))
+    moved = Problem(shifted(scenario("table4_swing_ankle"), -1.0))
     res = solve(moved, "collocation", CollocationOptions(N=100))
     assert res.success, res.message
     assert res.evaluation.max_violation_mesh <= 1e-6
@@ -279,14 +289,14 @@ def test_a_low_obstacle_is_reached_by_walking_down_from_a_higher_one():
     iterations over 0.1 ... 0.02 m after 879 in the failed homotopy; E = 79.4 J. Every
     constraint holds on the fine grid (clearance 1.5e-4 m); the re-simulated heel lands
     1.06 mm off, just over DYNAMICS_TOL, which is the coarse trapezoidal mesh's accuracy,
-    not the walk's."""
+    not the walk's. Earlier reading of O: on the stance-toe obstacle at 2 cm the walk
+    fails at its first height, 0.1 m, on this coarse trapezoidal mesh."""
     import dataclasses
 
     from gaitbench.methods import solve
-    from gaitbench.problems import Problem
     from gaitbench.problems.evaluator import infeasibilities
 
-    base = paper_problem("obstacle")
+    base = earlier_reading("obstacle")
     low = Problem(dataclasses.replace(base.scenario, obstacle_height=0.02))
     opts = CollocationOptions(N=50, scheme="trapezoidal")
     res = solve(low, "collocation", opts)

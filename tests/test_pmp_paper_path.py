@@ -64,7 +64,8 @@ def test_collocation_seeded_by_the_paper_path_keeps_its_optimum(table1_paper_pat
 
 
 def test_walk_from_the_short_step_reaches_the_target_steps_extremal(table1_paper_path):
-    """The paper's own start: the shortest step with end postures (0.17 m; 10 cm has none),
+    """The paper's own start: the shortest step with end postures (0.11 m with O at the stance
+    toe; at 10 cm eqs. (16)-(17) put the heel-touch heel on the toe-off toe),
     its end rates scaled with the step length (``walk_end_rates='scaled'``), then the walk
     of L, c, eps and r to the target. It ends on eq. (35) at the extremal that the walk
     from the target step reaches (J_r equal to 1e-6)."""
@@ -72,7 +73,7 @@ def test_walk_from_the_short_step_reaches_the_target_steps_extremal(table1_paper
     short = dataclasses.replace(options, continuation_start_m=0.10, walk_end_rates="scaled")
     result = solve(problem, "pmp", short, evaluate=False)
     assert result.success, result.message
-    assert result.stats["continuation_start_m"] == pytest.approx(0.17)
+    assert result.stats["continuation_start_m"] == pytest.approx(0.11)
     assert result.stats["boundary_residual"] <= 1e-9
     assert result.stats["objective"] == pytest.approx(at_target.stats["objective"], rel=1e-6)
 

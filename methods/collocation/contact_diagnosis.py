@@ -1,8 +1,16 @@
-"""Why collocation 'hard' finds no contact-feasible motion on Tables III and IV: which of our
-boundary-data choices makes them infeasible (a diagnosis for the notes, not a scenario change).
+"""Why collocation 'hard' found no contact-feasible motion on Tables III and IV when O of
+eqs. (16)-(17) was read as the ground point under the stance ankle: which of our
+boundary-data choices made them infeasible (a diagnosis for the notes, not a scenario
+change).
 
     python -m gaitbench.methods.collocation.contact_diagnosis
         [--groups base q1 q2 q3 q4 q5 fine warm walk ends] [--only LABEL-SUBSTRING ...]
+        [--origin stance_ankle | stance_toe]
+
+Every figure below was measured under that earlier reading of O, which the variants still
+use by default (``ORIGIN``); the scenario files now read O as the stance toe B
+(docs/choices.md), under which Table III solves and Table IV still does not
+(docs/results.md). ``--origin stance_toe`` builds the same variants on the new reading.
 
 Every line is one hard Hermite-Simpson N = 100 solve (torque box |Q_i| <= 150 N m, N_A >= 0,
 N_B >= 0 as hard path constraints, the default homotopy start) of a variant of a paper
@@ -184,6 +192,15 @@ TRAVEL_SCALES = (0.9, 1.1)
 """Hip-travel factors of group q3."""
 OPTIONS = CollocationOptions(formulation="hard", scheme="hermite-simpson", N=100)
 """Every solve of the diagnosis: hard, Hermite-Simpson, N = 100."""
+ORIGIN = "stance_ankle"
+"""The reading of the origin O of eqs. (16)-(17) the variants are built on (``--origin``):
+by default the earlier one, under which every figure of this docstring was measured; the
+scenario files now read O as the stance toe (docs/choices.md)."""
+
+
+def scenario(name: str):
+    """The paper scenario ``name`` with O read as ``ORIGIN``."""
+    return replace(paper_problem(name).scenario, origin=ORIGIN)
 
 
 def shifted(sc, delta_deg: float):
@@ -204,7 +221,7 @@ def heel_down(t3, knee_max_deg: float = 20.0):
 def variants(groups):
     """(label, scenario or exception) for the requested groups, in order."""
     out = []
-    base = {n: paper_problem(n).scenario for n in
+    base = {n: scenario(n) for n in
             ("table1", "table3_heel_up", "table4_swing_ankle", "table5_flexed_knee")}
     t3, t4 = base["table3_heel_up"], base["table4_swing_ankle"]
     if "base" in groups:
@@ -226,7 +243,7 @@ def variants(groups):
             out += [(f"{name} q1 {d:+.1f} deg", shifted(sc, d)) for d in SHIFTS_I_V]
     if "q5" in groups:
         for name in ("table2", "obstacle"):
-            sc = paper_problem(name).scenario
+            sc = scenario(name)
             out += [(f"{name} q1 {d:+.2f} deg", shifted(sc, d)) for d in SHIFTS_II]
     if "fine" in groups:
         out += [(f"table4 q1 {d:+.2f} deg", shifted(t4, d)) for d in (-0.75, -0.25)]
@@ -273,9 +290,9 @@ def line(label: str, sc, guess=None) -> str:
 def warm_pairs():
     """(label, from-scenario, to-scenario) of group 'warm': a failed case re-solved from the
     solution of a neighbouring variant that solved (continuation in the boundary data)."""
-    t1 = paper_problem("table1").scenario
-    t3 = paper_problem("table3_heel_up").scenario
-    t4 = paper_problem("table4_swing_ankle").scenario
+    t1 = scenario("table1")
+    t3 = scenario("table3_heel_up")
+    t4 = scenario("table4_swing_ankle")
     return [
         ("table4 as is <- q1 -1.0", shifted(t4, -1.0), t4),
         ("table4 q1 -0.5 <- q1 -1.0", shifted(t4, -1.0), shifted(t4, -0.5)),
@@ -304,7 +321,7 @@ def walk_lines():
     last success; stops after two failures in a row."""
     from gaitbench.problems.evaluator import feasible, infeasibilities
 
-    t4 = paper_problem("table4_swing_ankle").scenario
+    t4 = scenario("table4_swing_ankle")
     prev, failures = None, 0
     for d in WALK_SHIFTS:
         p = Problem(shifted(t4, d))
@@ -335,7 +352,7 @@ def ends_lines():
     from gaitbench.problems import PAPER_SCENARIOS
 
     for name in PAPER_SCENARIOS:
-        p = paper_problem(name)
+        p = Problem(scenario(name))
         n = p.model.n
         for where, x in (("toe-off", p.x0), ("heel-touch", p.xf)):
             base = np.array([float(v) for v in p.model.contact_state(x, np.zeros(n))[:2]])
@@ -351,6 +368,7 @@ def ends_lines():
 
 
 def main(argv=None) -> None:
+    global ORIGIN
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--groups", nargs="+",
                     default=["base", "q1", "q2", "q3", "q4", "q5", "fine", "warm"],
@@ -358,13 +376,17 @@ def main(argv=None) -> None:
                              "ends"])
     ap.add_argument("--only", nargs="+", default=None,
                     help="solve only the variants whose label contains one of these strings")
+    ap.add_argument("--origin", choices=["stance_ankle", "stance_toe"], default=ORIGIN,
+                    help="reading of O in eqs. (16)-(17) (default: the one this module's "
+                    "figures were measured under)")
     args = ap.parse_args(argv)
+    ORIGIN = args.origin
     try:
         commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
                                 text=True, cwd=os.path.dirname(__file__)).stdout.strip()
     except OSError:
         commit = "?"
-    print(f"# {time.strftime('%Y-%m-%d %H:%M')} commit {commit} load average "
+    print(f"# {time.strftime('%Y-%m-%d %H:%M')} commit {commit} origin {ORIGIN} load average "
           + " ".join(f"{x:.2f}" for x in os.getloadavg()), flush=True)
     for label, sc in variants(args.groups):
         if args.only and not any(k in label for k in args.only):
