@@ -12,7 +12,8 @@ def earlier_reading(name: str) -> Problem:
     2026-12-15 16:00 UTC): the instance on which the tests that use it were measured.
     They test a property of the method (refinement follows one optimum, carried
     multipliers are the costate, the obstacle walk), and what they assert was measured
-    on this instance; on the stance-toe Table I the landscape differs (each docstring)."""
+    on this instance with the homotopy start (``cold_direct_first=False``, the default
+    then); on the stance-toe Table I the landscape differs (each docstring)."""
     from dataclasses import replace
 
     return Problem(replace(paper_problem(name).scenario, origin="stance_ankle"))
@@ -78,15 +79,19 @@ def test_paper_formulation_converges_under_mesh_refinement():
 @pytest.mark.parametrize("scheme", ["trapezoidal", "hermite-simpson"])
 def test_hard_formulation_converges_under_mesh_refinement(scheme):
     """The issue's N = 50, 100, 200 for 'hard', each mesh started from the coarser one's
-    solution (its multipliers carried over, so the walk stays on one local optimum).
-    Measured J: trapezoidal 0.075447, 0.079153, 0.081419; Hermite-Simpson 0.073070,
-    0.074213, 0.074858 (the trapezoidal cost rises as the contact, imposed at the nodes
-    only, holds at more points)."""
+    solution (its multipliers carried over, so the walk stays on one local optimum), the
+    first from the homotopy start (``cold_direct_first=False``). Measured J (O at the
+    stance toe): trapezoidal 0.079137, 0.087567, 0.092171; Hermite-Simpson 0.072479,
+    0.075698, 0.077385 (the trapezoidal cost rises as the contact, imposed at the nodes
+    only, holds at more points). From the default start (hard straight from the neutral
+    guess) the chain lies on a lower optimum and the changes do not shrink: Hermite-Simpson
+    0.0667935, 0.0667951, 0.0668108 (1.5e-6 then 1.6e-5), trapezoidal 0.062773, 0.062643,
+    0.063799 (1.3e-4 then 1.2e-3); docs/results.md."""
     problem = paper_problem("table1")
     J, previous = [], None
     for N in (50, 100, 200):
-        previous = run(problem, CollocationOptions(formulation="hard", scheme=scheme, N=N),
-                       previous)
+        previous = run(problem, CollocationOptions(formulation="hard", scheme=scheme, N=N,
+                                                   cold_direct_first=False), previous)
         assert previous.success, previous.status
         J.append(previous.stats["objective"])
     assert abs(J[2] - J[1]) < abs(J[1] - J[0])
@@ -101,8 +106,9 @@ def test_multipliers_carried_to_a_finer_mesh_are_the_costate():
     from gaitbench.methods.collocation import mesh_transfer, transcription
 
     problem = earlier_reading("table1")
-    fine = CollocationOptions(formulation="hard", N=200)
-    coarse = run(problem, CollocationOptions(formulation="hard", N=100))
+    fine = CollocationOptions(formulation="hard", N=200, cold_direct_first=False)
+    coarse = run(problem, CollocationOptions(formulation="hard", N=100,
+                                             cold_direct_first=False))
     refined = run(problem, fine, coarse)
     assert refined.success and refined.stats["start"] == "mesh transfer (primal + dual)"
     assert refined.stats["objective"] == pytest.approx(coarse.stats["objective"], rel=1e-6)
@@ -124,8 +130,9 @@ def test_refining_the_mesh_with_multipliers_stays_on_the_optimum_and_is_cheaper(
     from gaitbench.methods.collocation.method import homotopy
 
     problem = earlier_reading("table1")
-    coarse = run(problem, CollocationOptions(formulation="hard", N=50))
-    fine = CollocationOptions(formulation="hard", N=100)
+    coarse = run(problem, CollocationOptions(formulation="hard", N=50,
+                                             cold_direct_first=False))
+    fine = CollocationOptions(formulation="hard", N=100, cold_direct_first=False)
     carried = run(problem, fine, coarse)
     primal = homotopy(problem, fine, coarse)
     assert carried.success and primal.success
@@ -235,7 +242,8 @@ def test_history_holds_every_ipopt_solve_of_the_homotopy():
     """The 'paper' solve and the hard solve(s) after it are all in the history, numbered by
     'solve', each with IPOPT's iteration 0: rows = iterations + solves (no restoration
     phase here; IPOPT records its restoration iterations too)."""
-    res = run(paper_problem("table1"), CollocationOptions(formulation="hard", N=20))
+    res = run(paper_problem("table1"), CollocationOptions(formulation="hard", N=20,
+                                                          cold_direct_first=False))
     assert res.success
     solves = res.stats["homotopy"].split("; ")
     assert solves[0].startswith("paper ")
@@ -298,7 +306,7 @@ def test_a_low_obstacle_is_reached_by_walking_down_from_a_higher_one():
 
     base = earlier_reading("obstacle")
     low = Problem(dataclasses.replace(base.scenario, obstacle_height=0.02))
-    opts = CollocationOptions(N=50, scheme="trapezoidal")
+    opts = CollocationOptions(N=50, scheme="trapezoidal", cold_direct_first=False)
     res = solve(low, "collocation", opts)
     assert res.success, res.message
     steps = res.stats["obstacle_walk"].split("; ")

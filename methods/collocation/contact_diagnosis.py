@@ -190,8 +190,10 @@ SHIFTS_II = (-0.5, -0.25, 0.0, 0.25, 0.5, 1.0)
 """q1 shifts (deg) of group q5."""
 TRAVEL_SCALES = (0.9, 1.1)
 """Hip-travel factors of group q3."""
-OPTIONS = CollocationOptions(formulation="hard", scheme="hermite-simpson", N=100)
-"""Every solve of the diagnosis: hard, Hermite-Simpson, N = 100."""
+OPTIONS = CollocationOptions(formulation="hard", scheme="hermite-simpson", N=100,
+                             cold_direct_first=False)
+"""Every solve of the diagnosis: hard, Hermite-Simpson, N = 100, the homotopy start it was
+measured with."""
 ORIGIN = "stance_ankle"
 """The reading of the origin O of eqs. (16)-(17) the variants are built on (``--origin``):
 by default the earlier one, under which every figure of this docstring was measured; the

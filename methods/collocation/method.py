@@ -135,7 +135,8 @@ def run(problem: Problem, options: CollocationOptions, guess: SolveResult | None
             return res
         return _run_direct(problem, options, guess, t_start, transfer=False, prior=res)
     prior = None
-    if options.start == "auto" and (_same_nlp(guess, tr) or _transferable(guess, tr)):
+    if options.start == "auto" and (_same_nlp(guess, tr) or _transferable(guess, tr)
+                                    or options.cold_direct_first):
         prior = _run_direct(problem, options, guess, t_start)
         if prior.success:
             return prior

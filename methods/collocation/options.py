@@ -43,10 +43,20 @@ class CollocationOptions:
     last solved s and the failed one. 'auto': 'direct' when ``guess`` was solved
     by collocation in the same formulation (on the same NLP: a warm re-solve; on another
     mesh, scheme or obstacle height: its multipliers carried over, ``mesh_transfer.py``),
-    else 'homotopy';
+    or otherwise when ``cold_direct_first``, else 'homotopy';
     if 'direct' fails, the homotopy is tried from the same guess (trajectory only). For
     'paper' (and 'direct'), a failed start from carried multipliers is retried from the
     trajectory only; the result counts both attempts (``stats['first_attempt']``)."""
+    cold_direct_first: bool = True
+    """'auto' start of 'hard' without a collocation guess: one hard solve straight from the
+    neutral guess (or the guess's trajectory) first, the homotopy only if it fails (both
+    counted). Measured 2026-12-15 with O at the stance toe (HS, N = 100, IPOPT iterations
+    and J, direct-first against the homotopy): table1 31 / 0.0668 against 95 + 31 /
+    0.0757; table2 23 / 0.0582 against 78 / 0.0624; obstacle 251 against 279, table3 30
+    against 40 (the same optima); table5 60 / 0.2630 against 41 / 0.2672. On the old
+    Table I the paper pre-solve took 20 iterations; on the new one 95, oscillating where
+    the clearance penalty's second derivative jumps. False: the homotopy first (the
+    default before 2026-12-15 16:45 UTC)."""
     homotopy_s: tuple[float, ...] = (1.0, 0.1, 0.01)
     """Contact relaxations s of the 'homotopy' start, decreasing, > 0 (0 is appended)."""
     homotopy_direct_first: bool = True
