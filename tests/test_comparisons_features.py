@@ -1,0 +1,72 @@
+"""The paper's statements about its motions, as measures on ours (comparisons/features.py)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gaitbench.comparisons import features as ft
+
+
+def motion(tau1=None, N_A=None, N_B=None, K=101, T=0.34):
+    t = np.linspace(0.0, T, K)
+    tau = np.zeros((K, 6))
+    if tau1 is not None:
+        tau[:, 0] = tau1
+    return ft.Motion(t, np.zeros((K, 6)), np.zeros((K, 6)), tau,
+                     np.full(K, 400.0) if N_A is None else N_A,
+                     np.full(K, 400.0) if N_B is None else N_B)
+
+
+@pytest.mark.parametrize(("negative", "holds"), [(4, True), (6, False)])
+def test_a_torque_is_positive_when_it_is_so_on_95_percent_of_the_swing(negative, holds):
+    tau1 = np.ones(100)
+    tau1[:negative] = -1.0
+    text, ok = ft._positive(tau1)
+    assert ok is holds
+    assert text.startswith(f"{100 - negative} % > 0")
+
+
+def test_weight_goes_from_heel_to_toe_when_the_toe_share_crosses_one_half():
+    s = np.linspace(0.2, 0.8, 101)  # toe share N_B / (N_A + N_B)
+    m = motion(N_A=(1 - s) * 800.0, N_B=s * 800.0)
+    assert ft._transfer(m)[1] and not ft._no_transfer(m)[1]
+    still = motion(N_A=np.full(101, 600.0), N_B=np.full(101, 200.0))
+    assert ft._no_transfer(still)[1] and not ft._transfer(still)[1]
+
+
+def test_forces_remain_positive_within_the_evaluators_contact_tolerance():
+    tol = ft.FEASIBILITY_TOL["contact_A"]
+    assert ft._contact(motion(N_B=np.full(101, -0.5 * tol)))[1]
+    assert not ft._contact(motion(N_B=np.full(101, -2.0 * tol)))[1]
+
+
+def test_a_peak_in_the_last_quarter_is_just_before_the_final_time():
+    m = motion()
+    m.tau[80, 3] = m.tau[90, 4] = 50.0
+    assert ft._late_peak(m, (3, 4)) == ("peak at t/T 0.80, 0.90", True)
+    m.tau[10, 4] = 60.0
+    assert not ft._late_peak(m, (3, 4))[1]
+
+
+def test_every_statement_names_a_paper_scenario():
+    from gaitbench.problems import PAPER_SCENARIOS
+
+    assert {f.scenario for f in ft.FEATURES} == set(PAPER_SCENARIOS)
+
+
+def test_features_of_a_run_are_measured_on_its_log(tmp_path, capsys):
+    """The smoke suite's Table I run: the stance-ankle statement's share is the log's."""
+    from gaitbench.comparisons.cli import main
+    from gaitbench.logs.reader import read
+
+    out = tmp_path / "smoke"
+    assert main(["run", "smoke", "--out", str(out)]) == 0
+    table = ft.feature_table(out)
+    assert set(table["scenario"]) == {"table1"}
+    row = table[table["says"].str.startswith("the stance-ankle torque")].iloc[0]
+    tau1 = read(next((out / "logs").glob("*.mcap"))).topics["/biped/torque"]["tau_1"]
+    assert row["measured"].startswith(f"{100 * np.mean(tau1.to_numpy() > 0):.0f} % > 0")
+    assert row["holds"] == (np.mean(tau1.to_numpy() > 0) >= ft.POSITIVE_SHARE)
+    assert ft.main([str(out)]) == 0
+    assert "**table1**, 5.1.1, Fig. 7" in capsys.readouterr().out
