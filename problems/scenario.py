@@ -96,7 +96,7 @@ class Scenario:
     """Where the origin O of eqs. (16)-(17) is, the point from which the swing toe's L
     (toe-off) and the swing heel's L - l (heel-touch) are measured: 'stance_toe' (the
     stance toe B) or 'stance_ankle' (the ground point under the stance ankle, the reading
-    of commits before 2026-12-15 16:00 UTC); docs/choices.md."""
+    of the commits before 29322c4); docs/choices.md."""
     hip_speed: float = math.nan
     """Mean horizontal hip speed over the swing, v-bar (m/s): fixes the hip travel v-bar T
     from which q1 at both ends follows (docs/choices.md). Required unless q1 is given."""

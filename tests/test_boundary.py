@@ -40,7 +40,7 @@ def test_the_swing_foot_lands_as_far_ahead_of_the_stance_foot_as_it_started_behi
 
 
 def test_the_earlier_reading_puts_the_swing_toe_L_behind_the_stance_ankle(paper):
-    """origin = "stance_ankle" (the reading before 2026-12-15 16:00 UTC) is kept selectable."""
+    """origin = "stance_ankle" (the reading before commit 29322c4) is kept selectable."""
     from dataclasses import replace
 
     from gaitbench.problems import Problem

@@ -9,7 +9,7 @@ from gaitbench.problems import PAPER_SCENARIOS, Problem, paper_problem
 
 def earlier_reading(name: str) -> Problem:
     """A paper scenario with O of eqs. (16)-(17) under the stance ankle (the reading before
-    2026-12-15 16:00 UTC): the instance on which the tests that use it were measured.
+    commit 29322c4): the instance on which the tests that use it were measured.
     They test a property of the method (refinement follows one optimum, carried
     multipliers are the costate, the obstacle walk), and what they assert was measured
     on this instance with the homotopy start (``cold_direct_first=False``, the default
@@ -197,12 +197,13 @@ def test_hard_hermite_simpson_meets_every_constraint(name):
 
 def test_hard_table4_converges_on_its_mesh_once_the_torque_box_is_wider():
     """Under the earlier reading of O (the ground point under the stance ankle; the
-    figures of docs/results.md's section on it): with every |Q_i| allowed 300 N m the
+    figures of docs/results_stance_ankle.md): with every |Q_i| allowed 300 N m the
     hard problem converges and meets N_A, N_B >= 0 and every other constraint at its
     nodes (the issue's mesh test), so the failure at 150 N m is the box's, not the
     transcription's. This solution is not a feasible motion on the evaluator's fine grid
     (N_A -12.7 N between nodes: its torques switch at the box and the quadratic torque
-    interpolant overshoots; docs/results.md); the q1 variant of the next test is."""
+    interpolant overshoots; docs/results_stance_ankle.md); the q1 variant of the next
+    test is."""
     import dataclasses
 
     from gaitbench.methods import solve

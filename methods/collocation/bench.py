@@ -1,6 +1,10 @@
 """Benchmark of the collocation method: energies of the paper scenarios, and Table I timings
 (cold and warm, paper and hard, trapezoidal and Hermite-Simpson, N = 25 .. 1000).
 
+Figures in this module's docstrings measured before commit ``29322c4`` (2026-12-15)
+are for O of eqs. (16)-(17) under the stance ankle
+(docs/results_stance_ankle.md); the scenarios now read O as the stance toe.
+
     python -m gaitbench.methods.collocation.bench [--quick] [--energies] [--formulation F]
         [--N 25 50 ...] [--schemes trapezoidal hermite-simpson] [--repeats 3]
     python -m gaitbench.methods.collocation.bench --torque-limits 150 300 400

@@ -56,7 +56,7 @@ class CollocationOptions:
     against 40 (the same optima); table5 60 / 0.2630 against 41 / 0.2672. On the old
     Table I the paper pre-solve took 20 iterations; on the new one 95, oscillating where
     the clearance penalty's second derivative jumps. False: the homotopy first (the
-    default before 2026-12-15 16:45 UTC)."""
+    default before commit ``fcd927b``)."""
     homotopy_s: tuple[float, ...] = (1.0, 0.1, 0.01)
     """Contact relaxations s of the 'homotopy' start, decreasing, > 0 (0 is appended)."""
     homotopy_direct_first: bool = True

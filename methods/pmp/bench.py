@@ -1,6 +1,10 @@
 """Benchmark of the PMP method: hybrid start on every paper scenario, Table I timing,
 and the paper-style continuation.
 
+Figures in this module's docstrings measured before commit ``29322c4`` (2026-12-15)
+are for O of eqs. (16)-(17) under the stance ankle
+(docs/results_stance_ankle.md); the scenarios now read O as the stance toe.
+
     python -m gaitbench.methods.pmp.bench [--scenarios table1 ...] [--jit] [--continuation]
 
 For each scenario it solves collocation ('paper' formulation, Hermite-Simpson, N = 200),

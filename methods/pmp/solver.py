@@ -1,5 +1,9 @@
 """The PMP method: guesses, continuation, and the result (paper sections 4.2 and 5).
 
+Figures in this module's docstrings measured before commit ``29322c4`` (2026-12-15)
+are for O of eqs. (16)-(17) under the stance ankle
+(docs/results_stance_ankle.md); the scenarios now read O as the stance toe.
+
 Continuation (guess='continuation'), the paper's way, with no outside guess. The paper
 starts from a ~10 cm step. Intermediate steps keep the scenario's ratio P = hip travel /
 step length (hip speed scaled with L), so that the end-posture rule of ``Problem`` applies

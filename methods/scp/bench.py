@@ -1,5 +1,9 @@
 """Benchmark: SCP against IPOPT on the same mesh NLP, and against collocation ``hard``.
 
+Figures in this module's docstrings measured before commit ``29322c4`` (2026-12-15)
+are for O of eqs. (16)-(17) under the stance ankle
+(docs/results_stance_ankle.md); the scenarios now read O as the stance toe.
+
     python -m gaitbench.methods.scp.bench [--scenarios table1 table2 obstacle] [--N 20]
         [--solver CLARABEL] [--no-collocation] [--second-order-correction]
 
