@@ -56,6 +56,16 @@ mean_speed_kmh = 3.5
 def test_a_minimal_user_scenario_gets_the_documented_defaults(tmp_path):
     sc = load_scenario(write(tmp_path, BASE))
     assert sc.active == (0, 2, 3, 4) and sc.torque_max == (150.0,) * 6
+    assert sc.origin == "stance_toe"
+
+
+def test_a_step_no_longer_than_half_the_foot_names_the_field(tmp_path):
+    """Eqs. (16)-(17) put the heel-touch heel 2 L - l ahead of the toe-off toe."""
+    from gaitbench.problems import BoundaryError, Problem
+
+    path = write(tmp_path, BASE.replace("length_m = 0.5", "length_m = 0.1"))
+    with pytest.raises(BoundaryError, match=str(path) + r".*'step\.length_m'.*half the foot"):
+        Problem(load_scenario(path))
 
 
 @pytest.mark.parametrize(
@@ -66,6 +76,8 @@ def test_a_minimal_user_scenario_gets_the_documented_defaults(tmp_path):
         (BASE.replace("dq1_final = -1.5", ""), r"missing required field 'step\.dq1_final'"),
         (BASE.replace("mean_speed_kmh = 3.5", ""), r"missing required field 'step\.mean_speed"),
         (BASE.replace("mean_speed_kmh = 3.5", "mean_speed_kmh = 0"), r"mean_speed_kmh.*> 0"),
+        (BASE.replace("mean_speed_kmh = 3.5", "mean_speed_kmh = 3.5\norigin = 'hip'"),
+         r"step\.origin.*one of \['stance_toe', 'stance_ankle'\]"),
         (BASE.replace("[step]", "[stepp]"), r"missing table \[step\]"),
         (BASE.replace("length_m = 0.5", 'length_m = "long"'), r"step\.length_m.*number"),
         (BASE + "\n[joints]\nactive = [1, 3, 4]\n", r"joints\.active"),
