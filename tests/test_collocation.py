@@ -172,10 +172,11 @@ def test_warm_restart_from_own_solution_is_immediate():
 
 _HARD_FAILS = {
     "table4_swing_ankle": "measured (O at the stance toe, 2026-12-15): with Q_max = 150 N m "
-    "the contact homotopy N >= -s W stops at s = 0.032 (IPOPT Infeasible_Problem_Detected, "
-    "2837 iterations); with every Q_max = 300 N m it converges on its mesh (E = 1428 J, "
-    "not fine-grid feasible), at 200 N m it stops at s = 0.009, and with both q1 ends "
-    "shifted by -1 ... +1 deg it fails too (docs/results.md); under the earlier reading of "
+    "the contact homotopy N >= -s W stops at s = 0.032 (IPOPT Infeasible_Problem_Detected; "
+    "3478 iterations with the direct attempt); with every Q_max = 300 N m it converges "
+    "on its mesh (E = 1428 J, not fine-grid feasible), at 200 N m it stops at s = 0.009, "
+    "and with both q1 ends shifted by -1 ... +1 deg it fails too (docs/results.md); under "
+    "the earlier reading of "
     "O it stopped at s = 0.075 and solved only with a wider box or q1 shifted by -1 deg "
     "(tests below, contact_diagnosis.py)",
 }
