@@ -26,6 +26,7 @@ examples:
   gaitbench run smoke --jobs 2             a tiny fast suite on two local processes
   gaitbench report runs/paper              Markdown tables (also --format latex|csv)
   gaitbench plot runs/paper                figures (PNG and PDF) next to the results
+  gaitbench features runs/paper            the paper's statements about its motions, checked
   gaitbench inspect runs/paper/logs/*.mcap summary of MCAP logs
 """
 
@@ -156,6 +157,28 @@ def _cmd_plot(args) -> int:
     return plot_command(args.dir, args.out, sys.stdout)
 
 
+def _add_features(sub) -> None:
+    p = sub.add_parser(
+        "features", help="the paper's statements about each motion, checked on the logs",
+        formatter_class=_formatter,
+        description="Each statement of the paper's section 5 about a scenario's motion (the "
+        "sign of the stance-ankle torque, where the weight goes, what the swing foot does "
+        "first) as one measure on every run's logged motion, with the thresholds of "
+        "gaitbench.comparisons.features; 'yes' when the statement holds for the run.",
+        epilog="examples:\n  gaitbench features runs/paper\n"
+        "  gaitbench features runs/paper --format csv > features.csv\n",
+    )
+    p.add_argument("dir", help="results directory (holds results.csv)")
+    p.add_argument("--format", choices=["markdown", "csv"], default="markdown")
+    p.set_defaults(func=_cmd_features)
+
+
+def _cmd_features(args) -> int:
+    from .features import features_command
+
+    return features_command(args.dir, args.format, sys.stdout, sys.stderr)
+
+
 def _add_bench(sub) -> None:
     p = sub.add_parser(
         "bench", help="solve time against mesh size N, cold and warm",
@@ -255,8 +278,8 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=_EPILOG,
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for add in (_add_scenarios, _add_run, _add_report, _add_plot, _add_bench, _add_sweep,
-                _add_inspect):
+    for add in (_add_scenarios, _add_run, _add_report, _add_plot, _add_features, _add_bench,
+                _add_sweep, _add_inspect):
         add(sub)
     return parser
 

@@ -1,6 +1,6 @@
 """What the paper says its motions look like, checked on ours.
 
-    python -m gaitbench.comparisons.features RUN_DIR [--format markdown|csv]
+    gaitbench features RUN_DIR [--format markdown|csv]
 
 Section 5 describes each optimal motion in words (the sign of a torque, where the weight
 goes, what the swing foot does first). Each such statement is coded here as one measure
@@ -24,12 +24,12 @@ iterate; the table says which runs failed).
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TextIO
 
 import numpy as np
 import pandas as pd
@@ -38,7 +38,6 @@ from gaitbench.logs.reader import read
 from gaitbench.problems.evaluator import FEASIBILITY_TOL
 from gaitbench.problems.model import full_model
 
-from .errors import UsageError
 from .results import read_results
 
 
@@ -185,16 +184,19 @@ FEATURES = (
 """The statements checked, in the paper's order."""
 
 
-def feature_table(directory: str | Path) -> pd.DataFrame:
+def feature_table(directory: str | Path, stream: TextIO | None = None) -> pd.DataFrame:
     """One row per (statement, run with a log) of the results directory: scenario, where,
-    says, method, success, feasible, measured, holds."""
+    says, method, success, feasible, measured, holds. A row whose log file is gone is left
+    out and said so on ``stream``; a damaged log raises ``LogError``."""
     directory = Path(directory)
     df = read_results(directory)
+    motions: dict[int, Motion | None] = {}
     rows = []
     for f in FEATURES:
-        for _, r in df[df["scenario"] == f.scenario].iterrows():
-            log = directory / str(r["log"])
-            m = motion_from_log(log) if str(r["log"]) and log.is_file() else None
+        for i, r in df[df["scenario"] == f.scenario].iterrows():
+            if i not in motions:
+                motions[i] = _motion_of_row(directory, r, stream)
+            m = motions[i]
             if m is None:
                 continue
             measured, holds = f.measure(m)
@@ -203,6 +205,29 @@ def feature_table(directory: str | Path) -> pd.DataFrame:
                          "feasible": bool(r["feasible"]), "measured": measured,
                          "holds": holds})
     return pd.DataFrame(rows)
+
+
+def _motion_of_row(directory: Path, row, stream: TextIO | None) -> Motion | None:
+    if pd.isna(row["log"]) or not row["log"]:
+        return None
+    path = Path(row["log"]) if Path(row["log"]).is_absolute() else directory / row["log"]
+    if not path.exists():
+        if stream is not None:
+            print(f"{row['scenario']}: {row['method']} left out: its log {path} is missing",
+                  file=stream)
+        return None
+    return motion_from_log(path)
+
+
+def features_command(directory: str, fmt: str, out: TextIO, err: TextIO) -> int:
+    """``gaitbench features``: the table on ``out`` (Markdown or CSV); exit code 0, or 1
+    when no run of a scenario the paper describes has a log."""
+    table = feature_table(directory, err)
+    if table.empty:
+        print(f"{directory}: no run of a scenario the paper describes has a log", file=err)
+        return 1
+    out.write(table.to_csv(index=False) if fmt == "csv" else markdown(table))
+    return 0
 
 
 def markdown(table: pd.DataFrame) -> str:
@@ -221,21 +246,10 @@ def markdown(table: pd.DataFrame) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("directory", help="a results directory (runs/paper)")
-    ap.add_argument("--format", choices=["markdown", "csv"], default="markdown")
-    args = ap.parse_args(argv)
-    try:
-        table = feature_table(args.directory)
-    except UsageError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    if table.empty:
-        print(f"error: {args.directory}: no run of a scenario the paper describes has a log",
-              file=sys.stderr)
-        return 1
-    sys.stdout.write(table.to_csv(index=False) if args.format == "csv" else markdown(table))
-    return 0
+    """``python -m gaitbench.comparisons.features``: the same as ``gaitbench features``."""
+    from .cli import main as cli_main
+
+    return cli_main(["features", *(sys.argv[1:] if argv is None else argv)])
 
 
 if __name__ == "__main__":

@@ -68,5 +68,15 @@ def test_features_of_a_run_are_measured_on_its_log(tmp_path, capsys):
     tau1 = read(next((out / "logs").glob("*.mcap"))).topics["/biped/torque"]["tau_1"]
     assert row["measured"].startswith(f"{100 * np.mean(tau1.to_numpy() > 0):.0f} % > 0")
     assert row["holds"] == (np.mean(tau1.to_numpy() > 0) >= ft.POSITIVE_SHARE)
-    assert ft.main([str(out)]) == 0
+    capsys.readouterr()
+    assert main(["features", str(out)]) == 0
     assert "**table1**, 5.1.1, Fig. 7" in capsys.readouterr().out
+
+    log = next((out / "logs").glob("*.mcap"))
+    log.write_bytes(log.read_bytes()[:2000])  # a truncated log: named, exit 2, no traceback
+    assert main(["features", str(out)]) == 2
+    assert str(log.name) in capsys.readouterr().err
+    log.unlink()  # a missing log: the run is left out and said so
+    assert main(["features", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert "left out" in err and "no run of a scenario" in err
