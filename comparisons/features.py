@@ -5,11 +5,14 @@
 Section 5 describes each optimal motion in words (the sign of a torque, where the weight
 goes, what the swing foot does first). Each such statement is coded here as one measure
 on the motion a run's MCAP log records (the evaluator's fine grid) and a test with a
-threshold fixed before any of our motions was measured against it:
+threshold fixed before any of our motions was measured against it (one exception, said
+below):
 
 - "positive" over the swing: the quantity > 0 on at least 95 % of the samples; normal
   forces that "remain positive": none below minus the evaluator's contact tolerance
-  (``FEASIBILITY_TOL``, 1 % of the weight);
+  (``FEASIBILITY_TOL``, 1 % of the weight). This one was first >= 0 and was changed after
+  the first use showed the hard methods' between-node -0.0 to -0.3 N counted as failures,
+  an error the evaluator itself does not resolve;
 - "just before the final time": the peak of |Q| lies in the last quarter of the swing;
 - "at the beginning": the mean over the first 10 % of the swing;
 - "nearly immobilized at mid-transfer": |dq1(T/2)| at most a quarter of the mean end rate;
