@@ -80,3 +80,37 @@ def test_features_of_a_run_are_measured_on_its_log(tmp_path, capsys):
     assert main(["features", str(out)]) == 1
     err = capsys.readouterr().err
     assert "left out" in err and "no run of a scenario" in err
+
+
+def test_stance_ankle_impulse_is_the_angular_momentum_balance_about_the_ankle():
+    """The reason the reading of O decides the sign of Table I's stance-ankle torque
+    (docs/choices.md): about the still stance ankle O1, dH/dt = Q1 - M g x_G for the six
+    links above the stance foot, so the torque's impulse is Delta H + M g int x_G dt. Checked
+    on the evaluator's fine grid of a hard Table I solve; with O at the stance toe the
+    centre of mass is ahead of the ankle on average and the impulse is positive (the
+    paper's 'positive, i.e. it tends to slow down the motion', section 5.1.1). Measured on
+    the suite's run: impulse 7.74 N m s, Delta H -0.20, M g int x_G 7.94, mean x_G +2.8 cm,
+    the balance closing to under 1e-3 N m s."""
+    from gaitbench.methods import solve
+    from gaitbench.methods.collocation import CollocationOptions
+    from gaitbench.problems import paper_problem
+    from gaitbench.problems.model import full_model
+
+    f = full_model()
+    P = f.params
+    m = np.array(P.m)
+    I_c = np.array([P.inertia_about_com(i) for i in range(6)])
+    res = solve(paper_problem("table1"), "collocation", CollocationOptions(N=100))
+    assert res.success
+    fine = res.evaluation.fine
+    t, q, dq, tau = (np.asarray(fine[k], float) for k in ("t", "q", "dq", "tau"))
+    xG, H = [], []
+    for qk, vk in zip(q, dq, strict=True):
+        G = np.array(f.points(qk)[1]) - np.array([[0.0], [P.foot.ankle_height]])
+        vG = np.array(f.velocities(qk, vk)[1])
+        xG.append(float(m @ G[0]) / m.sum())
+        H.append(float(m @ (G[0] * vG[1] - G[1] * vG[0]) + I_c @ np.cumsum(vk)))
+    impulse = np.trapezoid(tau[:, 0], t)
+    gravity = m.sum() * P.gravity * np.trapezoid(xG, t)
+    assert impulse == pytest.approx(H[-1] - H[0] + gravity, abs=1e-2)  # N m s
+    assert np.mean(xG) > 0.0 and impulse > 0.0
