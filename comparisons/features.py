@@ -41,6 +41,7 @@ from gaitbench.logs.reader import read
 from gaitbench.problems.evaluator import FEASIBILITY_TOL
 from gaitbench.problems.model import full_model
 
+from .paths import row_log
 from .results import read_results
 
 
@@ -211,9 +212,9 @@ def feature_table(directory: str | Path, stream: TextIO | None = None) -> pd.Dat
 
 
 def _motion_of_row(directory: Path, row, stream: TextIO | None) -> Motion | None:
-    if pd.isna(row["log"]) or not row["log"]:
+    path = row_log(directory, row)
+    if path is None:
         return None
-    path = Path(row["log"]) if Path(row["log"]).is_absolute() else directory / row["log"]
     if not path.exists():
         if stream is not None:
             print(f"{row['scenario']}: {row['method']} left out: its log {path} is missing",

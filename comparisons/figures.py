@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 
 from .errors import UsageError
-from .paths import note_other_files, output_dir
+from .paths import note_other_files, output_dir, row_log
 from .results import read_results
 from .tables import canonical_order
 
@@ -68,9 +68,9 @@ def _logs(directory: Path, rows: pd.DataFrame, stream: TextIO | None = None
 
     out = {}
     for _, r in rows.iterrows():
-        if pd.isna(r["log"]) or not r["log"]:
+        path = row_log(directory, r)
+        if path is None:
             continue
-        path = Path(r["log"]) if Path(r["log"]).is_absolute() else directory / r["log"]
         if path.exists():
             ok = bool(r["success"]) if not pd.isna(r["success"]) else False
             out[r["method"]] = Run(read(path), ok, "" if pd.isna(r["status"]) else r["status"])

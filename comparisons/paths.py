@@ -4,7 +4,18 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pandas as pd
+
 from .errors import UsageError
+
+
+def row_log(directory: str | Path, row) -> Path | None:
+    """The MCAP log a results row points to (its ``log`` column, relative to the results
+    directory unless absolute), or None when the row has none."""
+    log = row["log"]
+    if pd.isna(log) or not log:
+        return None
+    return Path(directory) / str(log)
 
 
 def output_dir(path: str | Path, what: str, create: bool = True) -> Path:

@@ -11,7 +11,7 @@ import pandas as pd
 from gaitbench.problems import PAPER_SCENARIOS, get_scenario
 
 from .errors import UsageError
-from .paths import note_other_files, output_dir
+from .paths import note_other_files, output_dir, row_log
 from .render import to_latex, to_markdown
 from .results import CSV_NAME, read_results
 from .tables import (
@@ -140,10 +140,11 @@ def fill_from_logs(df: pd.DataFrame, directory: str | Path) -> pd.DataFrame:
     df = df.copy()
     for i, row in df.iterrows():
         missing = pd.isna(row["worst_constraint"]) or pd.isna(row["feasible"])
-        if not missing or pd.isna(row["log"]) or not row["log"]:
+        path = row_log(directory, row)
+        if not missing or path is None:
             continue
         try:
-            record = read(Path(directory) / row["log"]).metadata["evaluation"]
+            record = read(path).metadata["evaluation"]
             families = record["violations"]
         except (LogError, KeyError, OSError, TypeError):
             continue
