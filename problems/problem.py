@@ -17,6 +17,7 @@ from scipy.optimize import brentq
 from .boundary import EndData, EndState, reach_margin, solve_end
 from .constraints import collision_curve, exact_penalty, joint_bound_rows, obstacle_coefficients
 from .errors import BoundaryError, ScenarioError
+from .guess import GUESS_KINDS, GuessInfo, clearing_modes, neutral_motion, straight_info
 from .model import BipedModel, full_model
 from .scenario import Scenario
 
@@ -104,7 +105,7 @@ class Problem:
     """Scenario + model + end states + cost and constraint functions.
 
     Attributes:
-        scenario, model (BipedModel), n (active joints)
+        scenario, model (BipedModel), n (active joints), guess_kind ('clearing' | 'straight')
         start, end: EndState (full q, dq); x0, xf: SI states (qa, p) of eq. (12)
         state_constraints: Function qa -> h (N_h), h <= 0: joint bounds (23), clearance (25)
         h_names, h_margin (b_i), h_weight (zeta_i): per row of h
@@ -116,7 +117,11 @@ class Problem:
         torque_max: (n,) limits of the active joints
     """
 
-    def __init__(self, scenario: Scenario):
+    def __init__(self, scenario: Scenario, guess: str = "clearing"):
+        if guess not in GUESS_KINDS:
+            raise ValueError(f"Problem(guess={guess!r}); allowed: {GUESS_KINDS}")
+        self.guess_kind = guess
+        """'clearing' (default) or 'straight': how ``initial_guess`` joins the end postures."""
         self.scenario = sc = scenario
         f = full_model()
         self.model = BipedModel(
@@ -231,21 +236,29 @@ class Problem:
         O = np.array(self.model.points(qa)[0])
         return float(O[0, 2])
 
+    def with_scenario(self, scenario: Scenario) -> Problem:
+        """The problem of another scenario (a continuation step, a variant) with this one's
+        neutral-guess kind."""
+        return Problem(scenario, guess=self.guess_kind)
+
+    @functools.cached_property
+    def guess_info(self) -> GuessInfo:
+        """How ``initial_guess`` joins the end postures (``guess.py``; solved on first use)."""
+        return clearing_modes(self) if self.guess_kind == "clearing" else straight_info(self)
+
     def initial_guess(self, K: int) -> tuple[np.ndarray, np.ndarray]:
-        """A method-neutral guess on K uniform nodes: joint angles interpolated linearly
-        between the end postures (momenta from the implied rates), torques that hold the
-        interpolated posture against gravity.
+        """A method-neutral guess on K uniform nodes: the end postures joined by the least
+        bending swing that clears the ground and the obstacle (``guess.py``; the straight
+        interpolation of the joint angles if that small NLP fails, ``guess_info``, or with
+        ``Problem(..., guess='straight')``, the only guess before 2026-12-15), momenta
+        from its rates, torques that hold each posture against gravity.
 
         Returns:
             (x (K, 2n), Q (K, n)).
         """
-        n = self.n
-        s = np.linspace(0.0, 1.0, K)
-        qa0, qaf = self.x0[:n], self.xf[:n]
-        qa = qa0[None, :] + s[:, None] * (qaf - qa0)[None, :]
-        dqa = np.repeat(((qaf - qa0) / self.duration)[None, :], K, axis=0)
-        x = np.zeros((K, 2 * n))
-        Q = np.zeros((K, n))
+        qa, dqa = neutral_motion(self, self.guess_info, K)
+        x = np.zeros((K, 2 * self.n))
+        Q = np.zeros((K, self.n))
         for k in range(K):
             x[k] = self._state(qa[k], dqa[k])
             Q[k] = np.array(self.model.potential_gradient(qa[k])).ravel()

@@ -9,14 +9,16 @@ from gaitbench.problems import PAPER_SCENARIOS, Problem, paper_problem
 
 def earlier_reading(name: str) -> Problem:
     """A paper scenario with O of eqs. (16)-(17) under the stance ankle (the reading before
-    commit 29322c4): the instance on which the tests that use it were measured.
-    They test a property of the method (refinement follows one optimum, carried
+    commit 29322c4) and the straight-interpolation neutral guess (the only one before
+    ``problems/guess.py``): the instance and start on which the tests that use it were
+    measured. They test a property of the method (refinement follows one optimum, carried
     multipliers are the costate, the obstacle walk), and what they assert was measured
     on this instance with the homotopy start (``cold_direct_first=False``, the default
     then); on the stance-toe Table I the landscape differs (each docstring)."""
     from dataclasses import replace
 
-    return Problem(replace(paper_problem(name).scenario, origin="stance_ankle"))
+    return Problem(replace(paper_problem(name).scenario, origin="stance_ankle"),
+                   guess="straight")
 
 
 def test_options_name_the_allowed_values():
@@ -310,7 +312,7 @@ def test_a_low_obstacle_is_reached_by_walking_down_from_a_higher_one():
     from gaitbench.problems.evaluator import infeasibilities
 
     base = earlier_reading("obstacle")
-    low = Problem(dataclasses.replace(base.scenario, obstacle_height=0.02))
+    low = base.with_scenario(dataclasses.replace(base.scenario, obstacle_height=0.02))
     opts = CollocationOptions(N=50, scheme="trapezoidal", cold_direct_first=False)
     res = solve(low, "collocation", opts)
     assert res.success, res.message

@@ -127,14 +127,18 @@ def test_second_order_correction_reexpands_about_the_trial_point():
 
 
 def test_second_order_correction_reaches_the_same_optimum_in_fewer_iterations():
-    """SCPOptions.second_order_correction on table1, N = 20 (Clarabel, neutral start): the
-    run converges to the optimum the plain iteration reaches, a corrected step is judged
-    by its trial's predicted decrease, and fewer SCP iterations are needed (55 against 80
-    measured)."""
+    """SCPOptions.second_order_correction on table1, N = 20 (Clarabel), from the straight
+    interpolation of the end postures: the run converges to the optimum the plain
+    iteration reaches, a corrected step is judged by its trial's predicted decrease, and
+    fewer SCP iterations are needed (measured 42 against 60; 55 against 80 under the
+    earlier stance-ankle reading of O). From the default clearing guess
+    (``problems/guess.py``) no correction is taken on this problem: 88 iterations both."""
     from gaitbench.methods import solve
+    from gaitbench.problems import Problem
 
-    plain = solve(paper_problem("table1"), "scp", SCPOptions(N=20))
-    soc = solve(paper_problem("table1"), "scp", SCPOptions(N=20, second_order_correction=True))
+    problem = Problem(paper_problem("table1").scenario, guess="straight")
+    plain = solve(problem, "scp", SCPOptions(N=20))
+    soc = solve(problem, "scp", SCPOptions(N=20, second_order_correction=True))
     assert plain.success and soc.success, (plain.message, soc.message)
     assert soc.stats["objective"] == pytest.approx(plain.stats["objective"], rel=1e-4)
     assert plain.stats["corrections"] == 0 < soc.stats["corrections_used"]
@@ -264,16 +268,16 @@ def test_double_integrator_reaches_the_known_optimum(solver):
 def test_table1_converges_to_the_ipopt_optimum_of_the_same_mesh(solver):
     """Hard Table I on 20 intervals: SCP converges with every constraint imposed at every
     node, the evaluator finds no mesh violation, and the cost is IPOPT's on the same NLP
-    from the same start (the issue asks for 1 %). Measured on the earlier reading of O (under
-    the stance ankle); on the stance-toe Table I SCP stops at another local optimum, 2.4 %
-    above IPOPT's (0.06287 against 0.06137, both solvers; docs/results.md)."""
-    from dataclasses import replace
-
+    from the same start (the issue asks for 1 %). Measured from the default clearing guess
+    (``problems/guess.py``): 0.05314 both (SCP 88 iterations, IPOPT 18). From the straight
+    interpolation SCP stopped at another local optimum, 2.4 % above IPOPT's (0.06287
+    against 0.06137); under the earlier stance-ankle reading of O the straight start gave
+    0.08197 both, and the clearing one sends IPOPT to 0.835 (365 iterations) while SCP
+    reaches 0.0348."""
     from gaitbench.methods import solve
     from gaitbench.methods.scp.reference import ipopt_reference
-    from gaitbench.problems import Problem
 
-    problem = Problem(replace(paper_problem("table1").scenario, origin="stance_ankle"))
+    problem = paper_problem("table1")
     N = 20
     res = solve(problem, "scp", SCPOptions(N=N, solver=solver))
     assert res.success, res.message

@@ -14,7 +14,8 @@ Prints one line per (formulation, scheme, N). Times are wall-clock seconds on th
 (medians over ``--repeats``; cpu = process CPU time of the same solves, less sensitive to
 other processes on a shared machine), with the load average printed first:
 
-- cold: the NLP cache cleared, then build + solve in this process (the compiled per-point
+- cold: the NLP cache cleared, then a fresh ``Problem`` (its end postures and neutral
+  guess, ``problems/guess.py``: ~0.05 s) + build + solve in this process (the compiled per-point
   functions come from the disk cache; ``compile`` is the one-off cost of compiling them for
   a new model, measured in a fresh temporary cache directory);
 - warm: re-solve of the step length L + ``--warm-step`` (1 mm by default: neighbouring
@@ -249,7 +250,7 @@ def timing_line(formulation: str, scheme: str, N: int, repeats: int, warm_step: 
     cold = []
     for _ in range(repeats):
         clear_cache()
-        cold.append(_timed(lambda: run(p, opts)))
+        cold.append(_timed(lambda: run(Problem(p.scenario), opts)))
     res = cold[-1][0]
     near = Problem(replace(p.scenario, step_length=p.scenario.step_length + warm_step))
     warm = [_timed(lambda: run(near, opts, res)) for _ in range(repeats)]

@@ -43,9 +43,11 @@ def continuation(
 
 def step_length_walk(
     base: Problem, lengths: Iterable[float], options: CollocationOptions,
-    make: Callable[..., Problem] = Problem,
+    make: Callable[..., Problem] | None = None,
 ) -> list[SolveResult]:
-    """Continuation in the step length L of ``base``'s scenario (other data unchanged)."""
+    """Continuation in the step length L of ``base``'s scenario (other data unchanged;
+    ``make`` builds each step's problem, by default ``base.with_scenario``)."""
+    make = make or base.with_scenario
     return continuation(
         (make(replace(base.scenario, step_length=L)), options) for L in lengths
     )
@@ -53,9 +55,10 @@ def step_length_walk(
 
 def obstacle_height_walk(
     base: Problem, heights: Iterable[float], options: CollocationOptions,
-    make: Callable[..., Problem] = Problem,
+    make: Callable[..., Problem] | None = None,
 ) -> list[SolveResult]:
-    """Continuation in the obstacle height of ``base``'s scenario (m; other data unchanged).
+    """Continuation in the obstacle height of ``base``'s scenario (m; other data unchanged;
+    ``make`` as in ``step_length_walk``).
 
     Each height has its own NLP (the height is a constant of the point functions) of the
     same layout, so each solve starts from the last one's primal and dual solution
@@ -67,6 +70,7 @@ def obstacle_height_walk(
     low bump is a local infeasibility (the homotopy alone fails at 0.01 and 0.02 m, and the
     penalised formulation converges there with the foot under the bump, J 0.58 and
     1.98)."""
+    make = make or base.with_scenario
     return continuation(
         (make(replace(base.scenario, obstacle_height=h)), options) for h in heights
     )

@@ -161,7 +161,7 @@ def _obstacle_walk(problem: Problem, options: CollocationOptions, failed: SolveR
     heights = np.linspace(top, low, max(1, math.ceil((top - low) / OBSTACLE_WALK_STEP)) + 1)
 
     def at(h):
-        return problem if h == heights[-1] else type(problem)(
+        return problem if h == heights[-1] else problem.with_scenario(
             replace(problem.scenario, obstacle_height=float(h)))
 
     runs, log = [failed], []

@@ -364,7 +364,7 @@ def continuation(problem: Problem, options: PMPOptions, history: list[dict], sta
 def _problem_of(problem: Problem, sc) -> Problem:
     """``problem`` itself for its own scenario (``_scenario_at`` returns it at s = 1 and at
     a first problem equal to the target), else the Problem of ``sc``."""
-    return problem if sc == problem.scenario else Problem(sc)
+    return problem if sc == problem.scenario else problem.with_scenario(sc)
 
 
 def _natural_walk(problem, options, data, out, history, stats):
