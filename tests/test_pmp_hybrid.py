@@ -85,3 +85,19 @@ def test_newton_converges_from_a_perturbed_costate(table1):
     assert out.converged, out.reason
     assert history[0]["residual"] > 1e-4
     np.testing.assert_allclose(out.y, y_star, atol=1e-5 * np.max(np.abs(y_star)))
+
+
+def test_table2_hybrid_converges_with_the_default_shooting_mesh():
+    """table2 from collocation-paper's N = 100 optimum (the `paper` suite's hybrid route):
+    with the default K (20 intervals for n = 4 and the 'costate' guess) Newton converges
+    (measured 4 iterations); K = 10 stopped at max_iter from this optimum (residual 3.5e-3,
+    PMPOptions.nodes)."""
+    problem = paper_problem("table2")
+    guess = solve(problem, "collocation", CollocationOptions(formulation="paper"),
+                  evaluate=False)
+    assert guess.success, guess.message
+    assert PMPOptions(guess="costate").mesh(problem.n) == (20, 200)
+    result = solve(problem, "pmp", PMPOptions(guess="costate"), guess, evaluate=False)
+    assert result.success, result.message
+    assert result.stats["boundary_residual"] <= 1e-8
+    assert result.stats["objective"] == pytest.approx(guess.stats["objective"], rel=1e-3)

@@ -32,12 +32,23 @@ class PMPOptions:
     'costate': the hybrid way, from ``guess.costate`` (and ``guess.solution``) of an earlier
     result, e.g. the collocation multipliers."""
     nodes: int | None = None
-    """K shooting intervals (None: 10 for n = 4 active joints, 40 for n = 5, see below;
+    """K shooting intervals (None: for n = 4 active joints 20 with ``guess='costate'`` and
+    10 with 'continuation', 40 for n = 5, see below;
     ``mesh(n)`` resolves it) (1 = single shooting; > 1 = multiple shooting with the
     state-costate z at K - 1 interior nodes as extra unknowns). With the hybrid guess every
-    node starts from the collocation states and costates; K = 10 suffices for the n = 4
-    scenarios, the n = 5 ones (swing ankle, flexed knee) need K = 40 (shorter intervals
-    keep the round-off of the transition matrices below the 1e-9 tolerance)."""
+    node starts from the collocation states and costates; the n = 5 scenarios (swing
+    ankle, flexed knee) need K = 40 (shorter intervals keep the round-off of the transition
+    matrices below the 1e-9 tolerance). For n = 4, K = 10 sufficed until the neutral guess
+    changed (``problems/guess.py``, 2026-12-15): from the lower 'paper' optimum that
+    collocation now finds on table2 (J 0.047376, E 53.8 J), K = 10 stops at max_iter
+    (residual 3.5e-3 after 40 Newton iterations, 2e-4 after 200), K = 20 converges in 4.
+    Measured with K = 20 against 10 (hybrid, 2-core machine): table1 3 / 4 Newton
+    iterations, obstacle 3 / 4, table3_heel_up 3 / 3, the same extremals, 1.2-1.4 s against
+    1.4-1.8 s; the continuation on table1 and table2 converges to the same extremals either
+    way (177 / 186 and 233 / 251 Newton iterations, 20-31 s), but the embedding from the
+    neutral guess on table3_heel_up at its full length stalls with K = 20 (s = -0.5) and
+    converges with K = 10 (``tests/test_pmp_paper_path.py``), so the continuation keeps
+    K = 10."""
     steps: int | None = None
     """Total fixed RK4 steps over [0, T / T-bar] (None: 200 for n = 4, 400 for n = 5), split
     evenly over the K intervals; the variational equations are the exact derivatives of
@@ -173,7 +184,8 @@ class PMPOptions:
 
     def mesh(self, n: int) -> tuple[int, int]:
         """(K shooting intervals, RK4 steps) for a problem with n active joints."""
-        nodes = self.nodes if self.nodes is not None else (10 if n <= 4 else 40)
+        four = 20 if self.guess == "costate" else 10
+        nodes = self.nodes if self.nodes is not None else (four if n <= 4 else 40)
         steps = self.steps if self.steps is not None else (200 if n <= 4 else 400)
         if nodes < 1 or steps < nodes or steps % nodes:
             raise MethodError(
