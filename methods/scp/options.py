@@ -1,4 +1,11 @@
-"""Options of the sequential convex programming method."""
+"""Options of the sequential convex programming method.
+
+Figures measured before commit ``8ed075b`` (2026-12-15) that start from the neutral guess
+(``problem.initial_guess``, cold starts) are from the straight interpolation of the end
+postures, ``Problem(..., guess='straight')``; the default guess now lifts the swing foot
+clear of the ground (``problems/guess.py``), and from it the cold starts reach other
+optima in other iteration counts (docs/choices.md).
+"""
 
 from __future__ import annotations
 
