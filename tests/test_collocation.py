@@ -175,7 +175,8 @@ def test_warm_restart_from_own_solution_is_immediate():
 _HARD_FAILS = {
     "table4_swing_ankle": "measured (O at the stance toe, 2026-12-15): with Q_max = 150 N m "
     "the contact homotopy N >= -s W stops at s = 0.032 (IPOPT Infeasible_Problem_Detected; "
-    "3478 iterations with the direct attempt); with every Q_max = 300 N m it converges "
+    "3478 iterations with the direct attempt from the straight guess, 3712 from the "
+    "clearing one, commit 3e040c7); with every Q_max = 300 N m it converges "
     "on its mesh (E = 1428 J, not fine-grid feasible), at 200 N m it stops at s = 0.009, "
     "and with both q1 ends shifted by -1 ... +1 deg it fails too (docs/results.md); under "
     "the earlier reading of "
@@ -191,8 +192,9 @@ _HARD_FAILS = {
     for n in PAPER_SCENARIOS
 ])
 def test_hard_hermite_simpson_meets_every_constraint(name):
-    """Issue 3: hard, Hermite-Simpson, N = 100, default start (paper formulation, then the
-    contact homotopy N >= -s W, s -> 0)."""
+    """Issue 3: hard, Hermite-Simpson, N = 100, default start (the hard problem from the
+    neutral guess, then on failure the paper formulation and the contact homotopy
+    N >= -s W, s -> 0)."""
     from gaitbench.methods import solve
 
     res = solve(paper_problem(name), "collocation", CollocationOptions(N=100))
