@@ -35,6 +35,9 @@ Variants (groups):
 - q4: Tables I and V under shifts, for contrast.
 - q5: Table II and the obstacle (the same end data) under shifts, for contrast.
 - fine: Table IV at -0.75 / -0.25 deg, Table I at -0.25 / +0.25 deg.
+- q6 (not in the default groups): Table IV with other swing-ankle end angles q6^i -> q6^f
+  (deg; the scenario's are 0 -> 0, a CHOICE the paper does not state), ``Q6_ENDS``; the
+  hip-travel rule re-places q1 for each.
 - walk (not in the default groups; ~10 min): Table IV's q1 shift walked from -1.0 deg
   towards 0 in 0.1 deg steps, each solve started from the last success (multipliers
   carried), with the evaluator's fine-grid verdict; it stops after two failures in a row.
@@ -160,6 +163,25 @@ the hip-travel rule leaves the swing leg 4-13 mm from straight at both ends, whe
 swing hip and knee end rates that eq. (16)-(17) derive from dq1 change steeply with q1.
 The torque box alone is not the explanation; the cold failures are IPOPT's local
 verdicts, not proofs (one, Table I +0.5, solves from a neighbour).
+
+Group q6, under the stance-toe reading (``--groups q6 --origin stance_toe``, 2026-12-15
+18:24-18:34 UTC, commit e71850c, from the clearing neutral guess, load under 1): the
+scenario's Table IV (q6 0 -> 0 deg) fails (docs/results.md); q6^i -> q6^f
+
+    -10 -> 0   reach 24.3 mm  Infeasible_Problem_Detected (s 0.316, 3112 it, 59 s)
+     +5 -> 0   reach 10.3 mm  ok, 449 it, E 169.2 J; fine grid: contact_B -2.2 N (within
+                              the 8.6 N bound), min N_A -0.3 N; peak |Q| 110 100 150 65 22
+    +10 -> 0   reach  4.9 mm  ok, 1030 it, E 49.7 J; fine grid feasible (2e-7), min N_A,
+                              N_B 273.8, 4.5 N; peak |Q| 62 30 15 32 13
+    +15 -> 0   reach -0.8 mm  no end posture
+     0 -> -10  reach 10.5 mm  ok, 1257 it, E 159.4 J; fine grid contact_A -2.9 N
+     0 -> +10  reach 19.1 mm  Infeasible_Problem_Detected (s 0.087, 5446 it, 192 s)
+
+(q1 is re-placed by the hip-travel rule for each: 103.9 -> 74.95 deg at +10 against 102.4
+-> 73.4 for the scenario.) So Table IV's failure hangs on the unstated swing-ankle end
+angles: 10 deg more at toe-off (the foot 4.8 deg flatter, the swing knee at -5.3 deg
+instead of the +6.2 deg counter-flexion) gives an easy motion, below the paper's 75 J.
+The scenario is not changed: q6 = 0 was chosen before any of this was seen.
 """
 
 from __future__ import annotations
@@ -190,6 +212,8 @@ SHIFTS_II = (-0.5, -0.25, 0.0, 0.25, 0.5, 1.0)
 """q1 shifts (deg) of group q5."""
 TRAVEL_SCALES = (0.9, 1.1)
 """Hip-travel factors of group q3."""
+Q6_ENDS = ((-10.0, 0.0), (5.0, 0.0), (10.0, 0.0), (15.0, 0.0), (0.0, -10.0), (0.0, 10.0))
+"""Group q6: (toe-off, heel-touch) swing-ankle angles (deg) of the Table IV variants."""
 OPTIONS = CollocationOptions(formulation="hard", scheme="hermite-simpson", N=100,
                              cold_direct_first=False)
 """Every solve of the diagnosis: hard, Hermite-Simpson, N = 100, the homotopy start it was
@@ -247,6 +271,10 @@ def variants(groups):
         for name in ("table2", "obstacle"):
             sc = scenario(name)
             out += [(f"{name} q1 {d:+.2f} deg", shifted(sc, d)) for d in SHIFTS_II]
+    if "q6" in groups:
+        for a, b in Q6_ENDS:
+            out.append((f"table4 q6 {a:+.0f} -> {b:+.0f} deg",
+                        replace(t4, q6=(math.radians(a), math.radians(b)))))
     if "fine" in groups:
         out += [(f"table4 q1 {d:+.2f} deg", shifted(t4, d)) for d in (-0.75, -0.25)]
         out += [(f"table1 q1 {d:+.2f} deg", shifted(base["table1"], d)) for d in (-0.25, 0.25)]
@@ -375,7 +403,7 @@ def main(argv=None) -> None:
     ap.add_argument("--groups", nargs="+",
                     default=["base", "q1", "q2", "q3", "q4", "q5", "fine", "warm"],
                     choices=["base", "q1", "q2", "q3", "q4", "q5", "fine", "warm", "walk",
-                             "ends"])
+                             "ends", "q6"])
     ap.add_argument("--only", nargs="+", default=None,
                     help="solve only the variants whose label contains one of these strings")
     ap.add_argument("--origin", choices=["stance_ankle", "stance_toe"], default=ORIGIN,
