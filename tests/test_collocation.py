@@ -78,25 +78,25 @@ def test_paper_formulation_converges_under_mesh_refinement():
     assert abs(J[2] - J[1]) < 1e-4 * J[2]
 
 
-@pytest.mark.parametrize("scheme", ["trapezoidal", "hermite-simpson"])
-def test_hard_formulation_converges_under_mesh_refinement(scheme):
+@pytest.mark.parametrize("scheme, order", [("trapezoidal", 2), ("hermite-simpson", 4)])
+def test_hard_formulation_converges_under_mesh_refinement(scheme, order):
     """The issue's N = 50, 100, 200 for 'hard', each mesh started from the coarser one's
     solution (its multipliers carried over, so the walk stays on one local optimum), the
-    first from the homotopy start (``cold_direct_first=False``). Measured J (O at the
-    stance toe): trapezoidal 0.079137, 0.087567, 0.092171; Hermite-Simpson 0.072479,
-    0.075698, 0.077385 (the trapezoidal cost rises as the contact, imposed at the nodes
-    only, holds at more points). From the default start (hard straight from the neutral
-    guess) the chain lies on a lower optimum and the changes do not shrink: Hermite-Simpson
-    0.0667935, 0.0667951, 0.0668108 (1.5e-6 then 1.6e-5), trapezoidal 0.062773, 0.062643,
-    0.063799 (1.3e-4 then 1.2e-3); docs/results.md."""
+    first from the default start. The successive changes of J shrink, by about 2^order
+    per halving of h for a scheme of that order: measured (O at the stance toe, clearing
+    guess) trapezoidal 0.0528782, 0.0528387, 0.0528285 (changes 3.95e-5, 1.02e-5: ratio
+    3.9), Hermite-Simpson 0.05282503, 0.05282509, 0.05282509 (5.8e-8, 3.6e-9: ratio 16).
+    From the straight guess the default chain lay on another optimum whose changes did
+    not shrink (Hermite-Simpson 1.5e-6 then 1.6e-5)."""
     problem = paper_problem("table1")
     J, previous = [], None
     for N in (50, 100, 200):
-        previous = run(problem, CollocationOptions(formulation="hard", scheme=scheme, N=N,
-                                                   cold_direct_first=False), previous)
+        previous = run(problem, CollocationOptions(formulation="hard", scheme=scheme, N=N),
+                       previous)
         assert previous.success, previous.status
         J.append(previous.stats["objective"])
-    assert abs(J[2] - J[1]) < abs(J[1] - J[0])
+    ratio = abs(J[1] - J[0]) / abs(J[2] - J[1])
+    assert 2 ** (order - 1) < ratio < 2 ** (order + 1)
 
 
 def test_multipliers_carried_to_a_finer_mesh_are_the_costate():
