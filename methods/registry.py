@@ -121,6 +121,9 @@ def solve(
             options=_plain(options),
             stats={"total_s": time.perf_counter() - t0},
         )
+    # which neutral guess the problem offers cold starts (logged with the run's stats)
+    result = replace(result, stats={**result.stats,
+                                    "neutral_guess": problem.guess_info.summary()})
     if evaluate and result.solution is not None:
         from gaitbench.problems.evaluator import evaluate as judge
 

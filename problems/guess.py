@@ -69,6 +69,11 @@ class GuessInfo:
     amplitudes: np.ndarray
     """(MODES, swing joints) amplitudes a_k (rad); zeros for 'straight'."""
 
+    def summary(self) -> str:
+        """One line for logs: kind, the small NLP's status and iterations, clearance."""
+        return (f"{self.kind} ({self.status}, {self.iterations} it, worst clearance row "
+                f"{self.worst_clearance_m:.4f} m)")
+
 
 def _swing_columns(active: tuple[int, ...]) -> list[int]:
     return [active.index(j) for j in SWING_JOINTS if j in active]

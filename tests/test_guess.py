@@ -93,4 +93,6 @@ def test_a_low_obstacle_solves_directly_from_the_clearing_guess():
     res = solve(low, "collocation", CollocationOptions(N=50, scheme="trapezoidal"))
     assert res.success, res.message
     assert "obstacle_walk" not in res.stats and "homotopy" not in res.stats
+    assert res.stats["start"] == "neutral guess"
+    assert res.stats["neutral_guess"].startswith("clearing (Solve_Succeeded")  # logged
     assert infeasibilities(res.evaluation.violations, res.evaluation.dyn_consistency) == []
