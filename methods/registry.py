@@ -121,9 +121,10 @@ def solve(
             options=_plain(options),
             stats={"total_s": time.perf_counter() - t0},
         )
-    # which neutral guess the problem offers cold starts (logged with the run's stats)
-    result = replace(result, stats={**result.stats,
-                                    "neutral_guess": problem.guess_info.summary()})
+    # which neutral guess the problem's cold starts used (logged with the run's stats)
+    made = problem.guess_summary()
+    if made is not None:
+        result = replace(result, stats={**result.stats, "neutral_guess": made})
     if evaluate and result.solution is not None:
         from gaitbench.problems.evaluator import evaluate as judge
 

@@ -246,6 +246,12 @@ class Problem:
         """How ``initial_guess`` joins the end postures (``guess.py``; solved on first use)."""
         return clearing_modes(self) if self.guess_kind == "clearing" else straight_info(self)
 
+    def guess_summary(self) -> str | None:
+        """``guess_info.summary()`` if the neutral guess has been made (by a cold start),
+        else None; never makes it (a warm solve should not pay for it)."""
+        info = self.__dict__.get("guess_info")
+        return None if info is None else info.summary()
+
     def initial_guess(self, K: int) -> tuple[np.ndarray, np.ndarray]:
         """A method-neutral guess on K uniform nodes: the end postures joined by the least
         bending swing that clears the ground and the obstacle (``guess.py``; the straight

@@ -71,6 +71,14 @@ def test_a_failed_guess_nlp_falls_back_to_the_straight_interpolation(monkeypatch
     np.testing.assert_allclose(x, straight)
 
 
+def test_the_guess_is_made_only_when_a_start_asks_for_it():
+    """A warm solve (here: none at all) does not pay for the small NLP."""
+    p = Problem(paper_problem("table1").scenario)
+    assert p.guess_summary() is None
+    p.initial_guess(5)
+    assert p.guess_summary().startswith("clearing")
+
+
 def test_guess_kind_is_checked_and_inherited_by_variants():
     with pytest.raises(ValueError, match="guess='curved'"):
         Problem(paper_problem("table1").scenario, guess="curved")
