@@ -38,6 +38,8 @@ Variants (groups):
 - q6 (not in the default groups): Table IV with other swing-ankle end angles q6^i -> q6^f
   (deg; the scenario's are 0 -> 0, a CHOICE the paper does not state), ``Q6_ENDS``; the
   hip-travel rule re-places q1 for each.
+- q6walk (not in the default groups; ~3 min): Table IV's toe-off q6^i walked from +10 deg
+  towards 0, each solve from the last (``q6_walk_lines``).
 - walk (not in the default groups; ~10 min): Table IV's q1 shift walked from -1.0 deg
   towards 0 in 0.1 deg steps, each solve started from the last success (multipliers
   carried), with the evaluator's fine-grid verdict; it stops after two failures in a row.
@@ -182,6 +184,19 @@ scenario's Table IV (q6 0 -> 0 deg) fails (docs/results.md); q6^i -> q6^f
 angles: 10 deg more at toe-off (the foot 4.8 deg flatter, the swing knee at -5.3 deg
 instead of the +6.2 deg counter-flexion) gives an easy motion, below the paper's 75 J.
 The scenario is not changed: q6 = 0 was chosen before any of this was seen.
+
+Group q6walk (``--groups q6walk --origin stance_toe``, 2026-12-15 18:42-18:45 UTC, commit
+f54e0db, load about 1): J and E of the walk from q6^i = +10 deg towards 0:
+
+    q6^i   10     9     8     7     6     5     4     3     2     1.75  (1.5, 1: max_iter)
+    J    0.048 0.086 0.129 0.178 0.254 0.364 0.508 0.687 1.038 1.280
+    E (J)  51.6  67.3  80.0  91.0 119.0 169.2 223.2 281.5 415.8 514.0
+
+feasible on the fine grid from 10 to 6 deg; from 5 deg the torque box is exceeded between
+nodes, from 2 deg contact too. The cost grows about 25-fold on the way to 1.75 deg and
+the walk stops there: Table IV as posed (q6^i = 0) is at best an extreme motion, which is
+consistent with it failing from every start and solving only with a 300 N m box at E =
+1428 J (docs/results.md).
 """
 
 from __future__ import annotations
@@ -373,6 +388,38 @@ def walk_lines():
             return
 
 
+def q6_walk_lines():
+    """Group q6walk: Table IV's toe-off swing-ankle angle walked from +10 deg (where the
+    hard problem solves) down towards the scenario's 0 in 1 deg steps, each from the last
+    success (the default 'auto' start: a warm solve on the same NLP, only the end-state
+    bounds change), the step halved after a failure down to 0.25 deg; hard Hermite-Simpson
+    N = 100 with at most 400 IPOPT iterations per call."""
+    from gaitbench.problems.evaluator import infeasibilities
+
+    t4 = scenario("table4_swing_ankle")
+    opts = CollocationOptions(N=100, max_iter=400)
+    prev, a, step = None, 10.0, 1.0
+    while a >= -1e-9:
+        p = Problem(replace(t4, q6=(math.radians(a), t4.q6[1])))
+        t0 = time.perf_counter()
+        res = run(p, opts, prev)
+        text = (f"q6walk table4 q6^i {a:5.2f} deg  {res.status:28s} it "
+                f"{res.stats['iterations']:5d} {time.perf_counter() - t0:6.1f} s")
+        if res.success:
+            ev = evaluate(p, res.solution)
+            bad = [n for n, _, _ in infeasibilities(ev.violations, ev.dyn_consistency)]
+            text += (f" | J {res.stats['objective']:.4f} E {ev.energy_J:6.1f} J | fine grid "
+                     + ("feasible" if not bad else "infeasible: " + ", ".join(bad)))
+        yield text
+        if res.success:
+            prev, a = res, round(a - step, 6)
+        elif step < 0.26:
+            return
+        else:
+            a += step / 2
+            step /= 2
+
+
 def ends_lines():
     """Group ends: the best min(N_A, N_B) over the torque box at the fixed end states (a
     linear program: N_A, N_B are affine in Q at a given state)."""
@@ -403,7 +450,7 @@ def main(argv=None) -> None:
     ap.add_argument("--groups", nargs="+",
                     default=["base", "q1", "q2", "q3", "q4", "q5", "fine", "warm"],
                     choices=["base", "q1", "q2", "q3", "q4", "q5", "fine", "warm", "walk",
-                             "ends", "q6"])
+                             "ends", "q6", "q6walk"])
     ap.add_argument("--only", nargs="+", default=None,
                     help="solve only the variants whose label contains one of these strings")
     ap.add_argument("--origin", choices=["stance_ankle", "stance_toe"], default=ORIGIN,
@@ -426,7 +473,7 @@ def main(argv=None) -> None:
         for label, src, dst in warm_pairs():
             if not args.only or any(k in label for k in args.only):
                 print(warm_line(label, src, dst), flush=True)
-    for group, lines in (("ends", ends_lines), ("walk", walk_lines)):
+    for group, lines in (("ends", ends_lines), ("walk", walk_lines), ("q6walk", q6_walk_lines)):
         if group in args.groups:
             for text in lines():
                 print(text, flush=True)
