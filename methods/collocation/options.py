@@ -62,8 +62,11 @@ class CollocationOptions:
     0.0757; table2 23 / 0.0582 against 78 / 0.0624; obstacle 251 against 279, table3 30
     against 40 (the same optima); table5 60 / 0.2630 against 41 / 0.2672. On the old
     Table I the paper pre-solve took 20 iterations; on the new one 95, oscillating where
-    the clearance penalty's second derivative jumps. False: the homotopy first (the
-    default before commit ``fcd927b``)."""
+    the clearance penalty's second derivative jumps. Again from the clearing neutral guess
+    (commit ``f54e0db``, same columns): table1 18 / 0.0528 against 59 / 0.0757; table2 76 /
+    0.0491 against 75 / 0.0492; obstacle 44 against 108, table3 25 against 38, table5 19
+    against 26 (the same optima). False: the homotopy first (the default before commit
+    ``fcd927b``)."""
     homotopy_s: tuple[float, ...] = (1.0, 0.1, 0.01)
     """Contact relaxations s of the 'homotopy' start, decreasing, > 0 (0 is appended)."""
     homotopy_direct_first: bool = True
