@@ -181,7 +181,10 @@ _HARD_FAILS = {
     "and with both q1 ends shifted by -1 ... +1 deg it fails too (docs/results.md); under "
     "the earlier reading of "
     "O it stopped at s = 0.075 and solved only with a wider box or q1 shifted by -1 deg "
-    "(tests below, contact_diagnosis.py)",
+    "(tests below, contact_diagnosis.py); with the unstated toe-off swing-ankle angle "
+    "q6^i = +10 deg instead of 0 it solves (E = 49.7 J), and walked from there towards 0 "
+    "the cost rises 25-fold by 1.75 deg and the walk stops (contact_diagnosis groups q6, "
+    "q6walk)",
 }
 """Paper scenarios 'hard' does not solve yet (run=False: each failure costs minutes)."""
 
