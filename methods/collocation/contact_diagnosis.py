@@ -364,22 +364,11 @@ WALK_SHIFTS = tuple(round(-1.0 + 0.1 * k, 2) for k in range(11))
 def walk_lines():
     """Group walk: Table IV's q1 shift from -1.0 deg to 0 in 0.1 deg steps, each from the
     last success; stops after two failures in a row."""
-    from gaitbench.problems.evaluator import feasible, infeasibilities
-
     t4 = scenario("table4_swing_ankle")
     prev, failures = None, 0
     for d in WALK_SHIFTS:
-        p = Problem(shifted(t4, d))
-        t0 = time.perf_counter()
-        res = run(p, OPTIONS, prev)
-        text = (f"walk table4 q1 {d:+.2f} deg  {res.status:28s} it "
-                f"{res.stats['iterations']:5d} {time.perf_counter() - t0:6.1f} s")
+        res, text = _walk_step(f"walk table4 q1 {d:+.2f} deg", shifted(t4, d), OPTIONS, prev)
         if res.success:
-            ev = evaluate(p, res.solution)
-            bad = infeasibilities(ev.violations, ev.dyn_consistency)
-            text += (f" | J {res.stats['objective']:.4f} E {ev.energy_J:6.1f} J | fine grid "
-                     + ("feasible" if feasible(ev.violations, ev.dyn_consistency) else
-                        "infeasible: " + ", ".join(f"{n} {v:.2g} > {t:.2g}" for n, v, t in bad)))
             prev, failures = res, 0
         else:
             failures += 1
@@ -388,28 +377,36 @@ def walk_lines():
             return
 
 
+def _walk_step(label: str, sc, options, prev):
+    """One solve of a walk from ``prev``: (result, its line with the fine-grid verdict)."""
+    from gaitbench.problems.evaluator import infeasibilities
+
+    p = Problem(sc)
+    t0 = time.perf_counter()
+    res = run(p, options, prev)
+    text = (f"{label}  {res.status:28s} it {res.stats['iterations']:5d} "
+            f"{time.perf_counter() - t0:6.1f} s")
+    if res.success:
+        ev = evaluate(p, res.solution)
+        bad = infeasibilities(ev.violations, ev.dyn_consistency)
+        text += (f" | J {res.stats['objective']:.4f} E {ev.energy_J:6.1f} J | fine grid "
+                 + ("infeasible: " + ", ".join(f"{n} {v:.2g} > {t:.2g}" for n, v, t in bad)
+                    if bad else "feasible"))
+    return res, text
+
+
 def q6_walk_lines():
     """Group q6walk: Table IV's toe-off swing-ankle angle walked from +10 deg (where the
     hard problem solves) down towards the scenario's 0 in 1 deg steps, each from the last
     success (the default 'auto' start: a warm solve on the same NLP, only the end-state
     bounds change), the step halved after a failure down to 0.25 deg; hard Hermite-Simpson
     N = 100 with at most 400 IPOPT iterations per call."""
-    from gaitbench.problems.evaluator import infeasibilities
-
     t4 = scenario("table4_swing_ankle")
     opts = CollocationOptions(N=100, max_iter=400)
     prev, a, step = None, 10.0, 1.0
     while a >= -1e-9:
-        p = Problem(replace(t4, q6=(math.radians(a), t4.q6[1])))
-        t0 = time.perf_counter()
-        res = run(p, opts, prev)
-        text = (f"q6walk table4 q6^i {a:5.2f} deg  {res.status:28s} it "
-                f"{res.stats['iterations']:5d} {time.perf_counter() - t0:6.1f} s")
-        if res.success:
-            ev = evaluate(p, res.solution)
-            bad = [n for n, _, _ in infeasibilities(ev.violations, ev.dyn_consistency)]
-            text += (f" | J {res.stats['objective']:.4f} E {ev.energy_J:6.1f} J | fine grid "
-                     + ("feasible" if not bad else "infeasible: " + ", ".join(bad)))
+        res, text = _walk_step(f"q6walk table4 q6^i {a:5.2f} deg",
+                               replace(t4, q6=(math.radians(a), t4.q6[1])), opts, prev)
         yield text
         if res.success:
             prev, a = res, round(a - step, 6)
