@@ -38,6 +38,9 @@ Variants (groups):
 - q6 (not in the default groups): Table IV with other swing-ankle end angles q6^i -> q6^f
   (deg; the scenario's are 0 -> 0, a CHOICE the paper does not state), ``Q6_ENDS``; the
   hip-travel rule re-places q1 for each.
+- beta (not in the default groups): Tables I, II and V with the locked swing-ankle angle
+  beta (both ends, the whole swing; the scenarios' 0 is a CHOICE) set to each of
+  ``BETAS`` deg.
 - q6walk (not in the default groups; ~3 min): Table IV's toe-off q6^i walked from +10 deg
   towards 0, each solve from the last (``q6_walk_lines``).
 - walk (not in the default groups; ~10 min): Table IV's q1 shift walked from -1.0 deg
@@ -197,6 +200,19 @@ nodes, from 2 deg contact too. The cost grows about 25-fold on the way to 1.75 d
 the walk stops there: Table IV as posed (q6^i = 0) is at best an extreme motion, which is
 consistent with it failing from every start and solving only with a 300 N m box at E =
 1428 J (docs/results.md).
+
+Group beta (``--groups beta --origin stance_toe``, 2026-12-15 18:56-18:58 UTC, commit
+fdd2a05, load about 1; the scenarios have beta = 0, where hard HS N = 100 gives 58.6,
+61.4, 143.4 J): E (J) with the locked swing ankle at beta = -5 / +5 / +10 deg:
+
+    table1   87.2 /  52.2 / no end posture      (paper 70.6)
+    table2   90.2 /  94.7 / Infeasible_Problem_Detected   (paper 121.5)
+    table5  164.8 / 106.7 / 53.2                (paper 74)
+
+every success within the evaluator's bounds on the fine grid (largest: contact 0.6 N on
+Table V +5 deg). Over 15 deg of an angle the paper does not state, Table V's energy moves
+by a factor of 3 and Table I's by 1.7, so no energy of the paper can be matched or
+missed by more than that uncertainty; we keep beta = 0, chosen before this was seen.
 """
 
 from __future__ import annotations
@@ -227,6 +243,8 @@ SHIFTS_II = (-0.5, -0.25, 0.0, 0.25, 0.5, 1.0)
 """q1 shifts (deg) of group q5."""
 TRAVEL_SCALES = (0.9, 1.1)
 """Hip-travel factors of group q3."""
+BETAS = (-5.0, 5.0, 10.0)
+"""Locked swing-ankle angles (deg) of group beta."""
 Q6_ENDS = ((-10.0, 0.0), (5.0, 0.0), (10.0, 0.0), (15.0, 0.0), (0.0, -10.0), (0.0, 10.0))
 """Group q6: (toe-off, heel-touch) swing-ankle angles (deg) of the Table IV variants."""
 OPTIONS = CollocationOptions(formulation="hard", scheme="hermite-simpson", N=100,
@@ -290,6 +308,11 @@ def variants(groups):
         for a, b in Q6_ENDS:
             out.append((f"table4 q6 {a:+.0f} -> {b:+.0f} deg",
                         replace(t4, q6=(math.radians(a), math.radians(b)))))
+    if "beta" in groups:
+        for name in ("table1", "table2", "table5_flexed_knee"):
+            sc = scenario(name)
+            out += [(f"{name.split('_')[0]} beta {b:+.0f} deg",
+                     replace(sc, q6=(math.radians(b), math.radians(b)))) for b in BETAS]
     if "fine" in groups:
         out += [(f"table4 q1 {d:+.2f} deg", shifted(t4, d)) for d in (-0.75, -0.25)]
         out += [(f"table1 q1 {d:+.2f} deg", shifted(base["table1"], d)) for d in (-0.25, 0.25)]
@@ -447,7 +470,7 @@ def main(argv=None) -> None:
     ap.add_argument("--groups", nargs="+",
                     default=["base", "q1", "q2", "q3", "q4", "q5", "fine", "warm"],
                     choices=["base", "q1", "q2", "q3", "q4", "q5", "fine", "warm", "walk",
-                             "ends", "q6", "q6walk"])
+                             "ends", "q6", "q6walk", "beta"])
     ap.add_argument("--only", nargs="+", default=None,
                     help="solve only the variants whose label contains one of these strings")
     ap.add_argument("--origin", choices=["stance_ankle", "stance_toe"], default=ORIGIN,
