@@ -211,8 +211,8 @@ fdd2a05, load about 1; the scenarios have beta = 0, where hard HS N = 100 gives 
 
 every success within the evaluator's bounds on the fine grid (largest: contact 0.6 N on
 Table V +5 deg). Over 15 deg of an angle the paper does not state, Table V's energy moves
-by a factor of 3 and Table I's by 1.7, so no energy of the paper can be matched or
-missed by more than that uncertainty; we keep beta = 0, chosen before this was seen.
+by a factor of 3 and Table I's by 1.7, so a gap to the paper's energy smaller than that
+says little; we keep beta = 0, chosen before this was seen.
 """
 
 from __future__ import annotations
