@@ -1,10 +1,8 @@
 """Options of the sequential convex programming method.
 
-Figures measured before commit ``8ed075b`` (2026-12-15) that start from the neutral guess
-(``problem.initial_guess``, cold starts) are from the straight interpolation of the end
-postures, ``Problem(..., guess='straight')``; the default guess now lifts the swing foot
-clear of the ground (``problems/guess.py``), and from it the cold starts reach other
-optima in other iteration counts (docs/choices.md).
+Figures in this module's docstrings are dated; those from before commit ``29322c4`` read
+O of eqs. (16)-(17) under the stance ankle, and cold starts before ``8ed075b`` began from
+the straight-interpolation guess (docs/results.md says what each change moved).
 """
 
 from __future__ import annotations
