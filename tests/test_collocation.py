@@ -5,6 +5,7 @@ import pytest
 
 from gaitbench.methods.collocation import CollocationOptions, CollocationOptionsError, run
 from gaitbench.problems import PAPER_SCENARIOS, Problem, paper_problem
+from gaitbench.problems.evaluator import evaluate
 
 
 def earlier_reading(name: str) -> Problem:
@@ -62,20 +63,24 @@ def test_failure_is_a_result_with_ipopt_status():
 
 
 def test_paper_formulation_converges_under_mesh_refinement():
-    """N = 50, 100, 200, each mesh started from the coarser one's solution: the problem has
-    several local minima (cold solves at N = 50 and N = 100 land on different ones), so the
-    refinement must follow one of them for the successive changes to mean anything.
-    Measured on the earlier reading of O; on the stance-toe Table I the cost has converged
-    to 1e-5 relative at N = 50 and the changes, 2.3e-7 then 4.8e-7 (the same with tol
-    1e-12), do not shrink."""
-    problem = earlier_reading("table1")
+    """N = 50, 100, 200 of 'paper' Hermite-Simpson, each mesh started from the coarser one's
+    solution. On Table I the cold solve lands on an optimum where no penalised constraint
+    is active (the hard problem's), so J_r is smooth there and its successive changes
+    shrink at the scheme's order 4: measured 2026-12-15 (mu_strategy 'monotone', the
+    'paper' default) 0.05282497, 0.05282503, 0.05282503 (changes 5.8e-8, 3.6e-9: ratio 16).
+    Where the penalty is active the changes need not shrink from N = 50: with 'adaptive'
+    the cold solve stopped at a higher optimum with a 0.4 mm clearance violation
+    (J_r 0.0583710, 0.0583708, 0.0583713: changes 2.3e-7 then 4.8e-7)."""
+    problem = paper_problem("table1")
     J, previous = [], None
     for N in (50, 100, 200):
         previous = run(problem, CollocationOptions(formulation="paper", N=N), previous)
         assert previous.success, previous.status
         J.append(previous.stats["objective"])
-    assert abs(J[2] - J[1]) < abs(J[1] - J[0])
-    assert abs(J[2] - J[1]) < 1e-4 * J[2]
+    verdict = evaluate(problem, previous.solution)
+    assert verdict.cost_penalized - verdict.cost < 1e-9 * verdict.cost   # no penalty active
+    ratio = abs(J[1] - J[0]) / abs(J[2] - J[1])
+    assert 2 ** 3 < ratio < 2 ** 5
 
 
 @pytest.mark.parametrize("scheme, order", [("trapezoidal", 2), ("hermite-simpson", 4)])
@@ -153,12 +158,12 @@ def test_refining_the_mesh_with_multipliers_stays_on_the_optimum_and_is_cheaper(
 def test_a_failed_carried_start_is_retried_without_and_both_attempts_are_counted():
     problem = paper_problem("table1")
     coarse = run(problem, CollocationOptions(formulation="paper", N=50))
-    res = run(problem, CollocationOptions(formulation="paper", N=100, max_iter=2), coarse)
+    res = run(problem, CollocationOptions(formulation="paper", N=100, max_iter=1), coarse)
     assert not res.success
     assert res.stats["first_attempt"] == (
-        "mesh transfer (primal + dual) Maximum_Iterations_Exceeded 2 it")
+        "mesh transfer (primal + dual) Maximum_Iterations_Exceeded 1 it")
     assert res.stats["start"] == "primal from guess"
-    assert res.stats["iterations"] == 4
+    assert res.stats["iterations"] == 2
 
 
 def test_warm_restart_from_own_solution_is_immediate():
@@ -204,6 +209,23 @@ def test_hard_hermite_simpson_meets_every_constraint(name):
     assert res.success, res.message
     assert res.evaluation.max_violation_mesh <= 1e-6
     assert res.evaluation.dyn_consistency <= 1e-3
+
+
+@pytest.mark.parametrize("name", PAPER_SCENARIOS)
+def test_paper_formulation_converges_on_every_scenario(name):
+    """The 'paper' formulation (eqs. 31-32, the PMP method's problem), Hermite-Simpson,
+    N = 100, default options: IPOPT converges and its motion meets the end conditions
+    and the torque box (the only hard constraints of that problem). Table IV converged
+    only once 'paper' ran with mu_strategy 'monotone' (279 iterations; 'adaptive' stopped
+    at the 1000-iteration limit, 1190 needed); its stance foot then pulls on the ground,
+    as Table V's and the obstacle's do in this formulation (docs/results.md)."""
+    from gaitbench.methods import solve
+
+    res = solve(paper_problem(name), "collocation", CollocationOptions(formulation="paper"))
+    assert res.success, res.message
+    mesh = res.evaluation.violations_mesh
+    assert mesh["end_state"] <= 1e-6
+    assert mesh["torque_box"] <= 1e-6
 
 
 def test_hard_table4_converges_on_its_mesh_once_the_torque_box_is_wider():

@@ -101,3 +101,21 @@ def test_table2_hybrid_converges_with_the_default_shooting_mesh():
     assert result.success, result.message
     assert result.stats["boundary_residual"] <= 1e-8
     assert result.stats["objective"] == pytest.approx(guess.stats["objective"], rel=1e-3)
+
+
+def test_table4_hybrid_converges_from_the_paper_formulation():
+    """Table IV (5-dof, active swing ankle) by the paper's own method: from
+    collocation-paper's N = 100 optimum (the `paper` suite's route), shooting meets the
+    boundary conditions (35) and keeps the collocation cost. Before collocation-paper ran
+    with mu_strategy 'monotone' its IPOPT solve stopped at max_iter and PMP failed from
+    there (residual 0.0118 after max_iter). Like the paper's formulation on Tables V and
+    the obstacle, the motion lets the stance foot pull on the ground (the contact is only
+    weighted through xi_1, section 4): the result converges, it is not fine-grid feasible."""
+    problem = paper_problem("table4_swing_ankle")
+    guess = solve(problem, "collocation", CollocationOptions(formulation="paper"),
+                  evaluate=False)
+    assert guess.success, guess.message
+    result = solve(problem, "pmp", PMPOptions(guess="costate"), guess, evaluate=False)
+    assert result.success, result.message
+    assert result.stats["boundary_residual"] <= 1e-8
+    assert result.stats["objective"] == pytest.approx(guess.stats["objective"], rel=1e-3)

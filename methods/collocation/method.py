@@ -275,7 +275,8 @@ def homotopy(problem: Problem, options: CollocationOptions, guess: SolveResult |
     t_start = time.perf_counter() if t_start is None else t_start
     pre_it, pre_s, log, pre_hist = _spent(prior)
     if guess is None or guess.solution is None:
-        soft = _run_direct(problem, replace(options, formulation="paper", start="direct"),
+        soft = _run_direct(problem, replace(options, formulation="paper", start="direct",
+                                              mu_strategy=options.resolved_mu_strategy),
                            None, t_start)
         log.append(f"paper {soft.status} {soft.stats['iterations']} it")
         pre_s += soft.stats["solve_s"]

@@ -16,6 +16,7 @@ Formulation = Literal["hard", "paper"]
 Scheme = Literal["trapezoidal", "hermite-simpson", "lgr"]
 Start = Literal["auto", "direct", "homotopy"]
 Derivatives = Literal["blocks", "casadi"]
+MuStrategy = Literal["auto", "adaptive", "monotone"]
 
 
 class CollocationOptionsError(ValueError):
@@ -91,6 +92,19 @@ class CollocationOptions:
     """IPOPT ``tol`` (also sets ``constr_viol_tol`` to tol / 10)."""
     max_iter: int = 1000
     """IPOPT ``max_iter``."""
+    mu_strategy: MuStrategy = "auto"
+    """IPOPT's barrier update. 'auto': 'monotone' for the 'paper' formulation, 'adaptive'
+    for 'hard' (the better of the two on each, measured below); the others force one.
+    A 'hard' homotopy's 'paper' pre-solve keeps the hard solve's strategy.
+    Measured 2026-12-15 (HS, N = 100, cold from the neutral guess, max_iter 3000, IPOPT
+    iterations adaptive / monotone and the cost reached). 'paper': table1 28 / 16 (J_r
+    0.05837 / 0.05283, monotone reaching the hard problem's optimum, where adaptive stops
+    at a higher local one), table2 51 / 52, obstacle 39 / 41, table3 24 / 36, table4
+    1190 / 279 (the same J_r 0.35078; adaptive failed the 1000-iteration limit), table5
+    10 / 39, the same optima elsewhere. 'hard': table1 18 / 28, table2 76 / 55, obstacle
+    44 / 78 (and a higher J, 0.18058 against 0.18040), table3 25 / 28, table5 19 / 29 (the
+    same optima), table4 infeasible with both. Before this option every solve was
+    'adaptive'."""
     derivatives: Derivatives = "blocks"
     """How IPOPT's derivatives are made. 'blocks': assembled from per-point Jacobians and
     per-point Lagrangian Hessians mapped over the mesh (``pointfuns.py``, ``assembly.py``;
@@ -160,6 +174,11 @@ class CollocationOptions:
         if not (isinstance(self.tol, int | float) and math.isfinite(self.tol) and self.tol > 0):
             raise CollocationOptionsError(
                 f"CollocationOptions.tol = {self.tol!r}; need a finite number > 0")
+        if self.mu_strategy not in get_args(MuStrategy):
+            raise CollocationOptionsError(
+                f"CollocationOptions.mu_strategy = {self.mu_strategy!r}; "
+                f"allowed: {get_args(MuStrategy)}"
+            )
         if not isinstance(self.max_iter, int) or self.max_iter < 0:
             raise CollocationOptionsError(
                 f"CollocationOptions.max_iter = {self.max_iter!r}; need an int >= 0")
@@ -172,6 +191,13 @@ class CollocationOptions:
             self.derivatives, self.expand)
         return (self.formulation, self.scheme, self.N, deg, *how)
 
+    @property
+    def resolved_mu_strategy(self) -> str:
+        """The IPOPT ``mu_strategy`` that ``mu_strategy`` stands for in this formulation."""
+        if self.mu_strategy != "auto":
+            return self.mu_strategy
+        return "monotone" if self.formulation == "paper" else "adaptive"
+
     def ipopt_options(self) -> dict[str, Any]:
         """The IPOPT option dict these fields stand for."""
         opts = {
@@ -181,7 +207,7 @@ class CollocationOptions:
             "print_level": 0,
             "sb": "yes",
             "linear_solver": "mumps",
-            "mu_strategy": "adaptive",
+            "mu_strategy": self.resolved_mu_strategy,
         }
         opts.update(self.ipopt)
         return opts
