@@ -56,7 +56,7 @@ SPECS: dict[str, MethodLabel] = {
         MethodLabel("pmp-continuation", "pmp",
                     {"guess": "continuation", "jit": "auto"},
                     description="PMP shooting with no outside guess, the paper's route: "
-                    "the shortest step with end postures (0.17-0.18 m) solved first "
+                    "the shortest step >= 0.10 m with end postures (0.11 m) solved first "
                     "(passive-motion embedding, torque bounds widened 5x), then walked to "
                     "the target step, bounds, r, eps and obstacle height (5-dof systems "
                     "compiled)"),

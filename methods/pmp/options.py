@@ -76,7 +76,9 @@ class PMPOptions:
     continuation_start_m: float = 0.10
     """Shortest step length tried for the first problem (paper: about ten centimeters); the
     walk starts at the shortest step >= this whose end postures exist (see ``solver``;
-    0.17 m, 0.18 m on table3_heel_up). Measured from there with the defaults
+    0.11 m on every paper scenario with O at the stance toe; 0.17 m, 0.18 m on
+    table3_heel_up under the earlier stance-ankle reading, where the figures of this
+    docstring were measured). Measured from there with the defaults
     (``walk_end_rates='scaled'``, ``walk_schedule='auto'``): converges on table1, table2,
     obstacle, table3_heel_up (15 embedding, 27 walk steps, 15.8 s jit, against 224, 46 and
     42 s from the target step) and table5_flexed_knee, fails in the embedding on
