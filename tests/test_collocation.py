@@ -37,6 +37,17 @@ def test_tolerance_and_iteration_limit_are_checked_one_by_one(kw, pattern):
         CollocationOptions(**kw)
 
 
+def test_barrier_update_is_monotone_for_paper_adaptive_for_hard_and_recorded():
+    assert CollocationOptions(formulation="paper").ipopt_options()["mu_strategy"] == "monotone"
+    assert CollocationOptions(formulation="hard").ipopt_options()["mu_strategy"] == "adaptive"
+    forced = CollocationOptions(formulation="paper", mu_strategy="adaptive")
+    assert forced.ipopt_options()["mu_strategy"] == "adaptive"
+    with pytest.raises(CollocationOptionsError, match="mu_strategy = 'fast'"):
+        CollocationOptions(mu_strategy="fast")
+    res = run(paper_problem("table1"), CollocationOptions(formulation="paper", N=20))
+    assert res.stats["mu_strategy"] == "monotone"
+
+
 def test_blas_threads_option_reaches_openblas_and_leaves_the_solution_alone():
     """One BLAS thread (the default) against two at N = 400, where OpenBLAS uses the
     second: the same IPOPT iterations and optimum; the count is set in the process."""
