@@ -46,6 +46,8 @@ def test_barrier_update_is_monotone_for_paper_adaptive_for_hard_and_recorded():
         CollocationOptions(mu_strategy="fast")
     res = run(paper_problem("table1"), CollocationOptions(formulation="paper", N=20))
     assert res.stats["mu_strategy"] == "monotone"
+    raw = CollocationOptions(formulation="paper", N=20, ipopt={"mu_strategy": "adaptive"})
+    assert run(paper_problem("table1"), raw).stats["mu_strategy"] == "adaptive"
 
 
 def test_blas_threads_option_reaches_openblas_and_leaves_the_solution_alone():

@@ -384,7 +384,7 @@ def _result(problem, options, tr: Transcription, tau_f, tau, outs: list[IpoptOut
         "n_variables": int(out.w.size),
         "n_constraints": int(out.lam_g.size),
         "n_points": int(tr.layout.K),
-        "mu_strategy": options.resolved_mu_strategy,
+        "mu_strategy": options.ipopt_options()["mu_strategy"],
     }
     success = bool(st.get("success", False))
     return SolveResult(
