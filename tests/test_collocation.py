@@ -202,7 +202,9 @@ _HARD_FAILS = {
     "(tests below, contact_diagnosis.py); with the unstated toe-off swing-ankle angle "
     "q6^i = +10 deg instead of 0 it solves (E = 49.7 J), and walked from there towards 0 "
     "the cost rises 25-fold by 1.75 deg and the walk stops (contact_diagnosis groups q6, "
-    "q6walk)",
+    "q6walk); with the ankle locked at 0 (4-dof, the same end states) it fails too; the "
+    "paper formulation, without the contact constraints, converges (122.4 J, the heel "
+    "pulled with 430 N)",
 }
 """Paper scenarios 'hard' does not solve yet (run=False: each failure costs minutes)."""
 
