@@ -234,6 +234,8 @@ from gaitbench.problems.problem import end_data, hip_x, stance_angles
 
 from .method import run
 from .options import CollocationOptions
+from .sensitivity import q1_shifted as shifted
+from .sensitivity import with_beta
 
 SHIFTS_III_IV = (-4.0, -2.0, -1.0, -0.5, 0.5, 1.0, 2.0, 4.0)
 """q1 shifts (deg) of group q3."""
@@ -260,13 +262,6 @@ scenario files now read O as the stance toe (docs/choices.md)."""
 def scenario(name: str):
     """The paper scenario ``name`` with O read as ``ORIGIN``."""
     return replace(paper_problem(name).scenario, origin=ORIGIN)
-
-
-def shifted(sc, delta_deg: float):
-    """The scenario with both q1 ends (from its own rule) moved by ``delta_deg``."""
-    q = stance_angles(sc)
-    d = math.radians(delta_deg)
-    return replace(sc, q1=(q[0] + d, q[1] + d))
 
 
 def heel_down(t3, knee_max_deg: float = 20.0):
@@ -312,7 +307,7 @@ def variants(groups):
         for name in ("table1", "table2", "table5_flexed_knee"):
             sc = scenario(name)
             out += [(f"{name.split('_')[0]} beta {b:+.0f} deg",
-                     replace(sc, q6=(math.radians(b), math.radians(b)))) for b in BETAS]
+                     with_beta(sc, b)) for b in BETAS]
     if "fine" in groups:
         out += [(f"table4 q1 {d:+.2f} deg", shifted(t4, d)) for d in (-0.75, -0.25)]
         out += [(f"table1 q1 {d:+.2f} deg", shifted(base["table1"], d)) for d in (-0.25, 0.25)]
