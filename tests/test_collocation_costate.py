@@ -45,3 +45,16 @@ def test_trapezoidal_costate_converges_at_second_order():
     _, e20 = _solve("trapezoidal", 20)
     _, e40 = _solve("trapezoidal", 40)
     assert e40 < e20 / 3.5
+
+
+def test_an_ipopt_call_that_never_starts_reports_zero_iterations():
+    """An HSL solver this IPOPT cannot load stops it with Invalid_Option before its first
+    iterate (``CollocationOptions`` refuses the request; here it goes to the transcription
+    directly). CasADi's iter_count is then uninitialised memory (it read 1033588048 for
+    'ma57', 2026-12-15); the outcome must say 0."""
+    tr = Transcription(_double_integrator(), scheme_table("trapezoidal", 3), 4,
+                       {"print_level": 0, "sb": "yes", "linear_solver": "ma57"})
+    lbx, ubx = tr.bounds([0.0, 0.0], [1.0, 0.0])
+    out = tr.solve(1.0, lbx, ubx, np.zeros(tr.layout.K * 3))
+    assert out.stats["return_status"] == "Invalid_Option"
+    assert out.stats["iter_count"] == 0

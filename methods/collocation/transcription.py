@@ -307,12 +307,17 @@ class Transcription:
         t0 = time.perf_counter()
         sol = solver(**args)
         solve_s = time.perf_counter() - t0
+        stats = dict(solver.stats())
+        if not stats.get("iterations", {}).get("obj"):
+            # IPOPT stopped before its first iterate (e.g. Invalid_Option): no per-iteration
+            # record, and CasADi's iter_count is then uninitialised memory
+            stats["iter_count"] = 0
         return IpoptOutcome(
             w=np.array(sol["x"]).ravel(),
             lam_x=np.array(sol["lam_x"]).ravel(),
             lam_g=np.array(sol["lam_g"]).ravel(),
             objective=float(sol["f"]),
-            stats=solver.stats(),
+            stats=stats,
             solve_s=solve_s,
         )
 
