@@ -50,6 +50,19 @@ def test_barrier_update_is_monotone_for_paper_adaptive_for_hard_and_recorded():
     assert run(paper_problem("table1"), raw).stats["mu_strategy"] == "adaptive"
 
 
+@pytest.mark.parametrize(("kw", "pattern"), [
+    ({"linear_solver": "ma27"}, r"linear_solver = 'ma27'; allowed: \('mumps', 'spral'\)"),
+    ({"ipopt": {"linear_solver": "ma97"}}, r"ipopt\['linear_solver'\] = 'ma97'"),
+    ({"ipopt": 3}, r"ipopt = 3; need a dict"),
+])
+def test_only_the_linear_solvers_this_ipopt_carries_are_accepted(kw, pattern):
+    """The HSL solvers need a library CasADi's IPOPT does not have here: 'ma27' and
+    'ma57' stop with Invalid_Option, and 'ma97' crashed the process (measured
+    2026-12-15), so they are refused before any solve."""
+    with pytest.raises(CollocationOptionsError, match=pattern):
+        CollocationOptions(**kw)
+
+
 def test_blas_threads_option_reaches_openblas_and_leaves_the_solution_alone():
     """One BLAS thread (the default) against two at N = 400, where OpenBLAS uses the
     second: the same IPOPT iterations and optimum; the count is set in the process."""

@@ -17,6 +17,7 @@ Scheme = Literal["trapezoidal", "hermite-simpson", "lgr"]
 Start = Literal["auto", "direct", "homotopy"]
 Derivatives = Literal["blocks", "casadi"]
 MuStrategy = Literal["auto", "adaptive", "monotone"]
+LinearSolver = Literal["mumps", "spral"]
 
 
 class CollocationOptionsError(ValueError):
@@ -105,6 +106,12 @@ class CollocationOptions:
     44 / 78 (and a higher J, 0.18058 against 0.18040), table3 25 / 28, table5 19 / 29 (the
     same optima), table4 infeasible with both. Before this option every solve was
     'adaptive'."""
+    linear_solver: LinearSolver = "mumps"
+    """IPOPT's sparse linear solver: the two that CasADi's IPOPT carries here. 'spral' gave
+    the same Table I optimum, hard HS N = 100, in the same 18 iterations, 7x slower (1.8 s
+    against 0.24 s, 2026-12-15). The HSL solvers need a library this build does not have:
+    IPOPT stops with Invalid_Option, and asking for 'ma97' crashed the process, so
+    ``ipopt`` may not name another one."""
     derivatives: Derivatives = "blocks"
     """How IPOPT's derivatives are made. 'blocks': assembled from per-point Jacobians and
     per-point Lagrangian Hessians mapped over the mesh (``pointfuns.py``, ``assembly.py``;
@@ -174,6 +181,20 @@ class CollocationOptions:
         if not (isinstance(self.tol, int | float) and math.isfinite(self.tol) and self.tol > 0):
             raise CollocationOptionsError(
                 f"CollocationOptions.tol = {self.tol!r}; need a finite number > 0")
+        if self.linear_solver not in get_args(LinearSolver):
+            raise CollocationOptionsError(
+                f"CollocationOptions.linear_solver = {self.linear_solver!r}; "
+                f"allowed: {get_args(LinearSolver)}"
+            )
+        if not isinstance(self.ipopt, dict):
+            raise CollocationOptionsError(
+                f"CollocationOptions.ipopt = {self.ipopt!r}; need a dict of IPOPT options")
+        raw = self.ipopt.get("linear_solver", self.linear_solver)
+        if raw not in get_args(LinearSolver):
+            raise CollocationOptionsError(
+                f"CollocationOptions.ipopt['linear_solver'] = {raw!r}; allowed: "
+                f"{get_args(LinearSolver)} (set CollocationOptions.linear_solver)"
+            )
         if self.mu_strategy not in get_args(MuStrategy):
             raise CollocationOptionsError(
                 f"CollocationOptions.mu_strategy = {self.mu_strategy!r}; "
@@ -206,7 +227,7 @@ class CollocationOptions:
             "max_iter": self.max_iter,
             "print_level": 0,
             "sb": "yes",
-            "linear_solver": "mumps",
+            "linear_solver": self.linear_solver,
             "mu_strategy": self.resolved_mu_strategy,
         }
         opts.update(self.ipopt)
