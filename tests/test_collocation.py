@@ -63,6 +63,16 @@ def test_only_the_linear_solvers_this_ipopt_carries_are_accepted(kw, pattern):
         CollocationOptions(**kw)
 
 
+@pytest.mark.parametrize(("raw", "reason"), [
+    ({"bogus_option": 1}, "No such IPOPT option: bogus_option"),
+    ({"tol": "abc"}, "type mismatch"),
+    ({"nlp_scaling_method": "no-such-method"}, "Invalid options were detected by Ipopt"),
+])
+def test_raw_ipopt_options_are_checked_by_ipopt_when_the_options_are_made(raw, reason):
+    with pytest.raises(CollocationOptionsError, match=r"CollocationOptions\.ipopt = .*" + reason):
+        CollocationOptions(ipopt=raw)
+
+
 def test_blas_threads_option_reaches_openblas_and_leaves_the_solution_alone():
     """One BLAS thread (the default) against two at N = 400, where OpenBLAS uses the
     second: the same IPOPT iterations and optimum; the count is set in the process."""

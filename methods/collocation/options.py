@@ -24,6 +24,25 @@ class CollocationOptionsError(ValueError):
     """An option of ``CollocationOptions`` out of its allowed set."""
 
 
+def _check_ipopt(raw: dict) -> None:
+    """Let IPOPT itself check the raw options on a one-variable NLP (about 1 ms; ~10 ms and
+    its option help printed for a bad value), so that a bad name or value is refused here,
+    naming the field, not inside a solve."""
+    if not raw:
+        return
+    import casadi as ca
+
+    x = ca.SX.sym("x")
+    try:
+        ca.nlpsol("ipopt_option_check", "ipopt", {"x": x, "f": x * x},
+                  {"ipopt": {**raw, "print_level": 0, "sb": "yes"}, "print_time": False})
+    except RuntimeError as exc:
+        lines = str(exc).strip().splitlines() or ["rejected"]
+        reason = lines[-1].split(".cpp:", 1)[-1].split(": ", 1)[-1]
+        raise CollocationOptionsError(
+            f"CollocationOptions.ipopt = {raw!r}: IPOPT refuses it ({reason})") from None
+
+
 @dataclass(frozen=True)
 class CollocationOptions:
     """How the swing problem is transcribed and how IPOPT solves it."""
@@ -189,6 +208,7 @@ class CollocationOptions:
         if not isinstance(self.ipopt, dict):
             raise CollocationOptionsError(
                 f"CollocationOptions.ipopt = {self.ipopt!r}; need a dict of IPOPT options")
+        _check_ipopt(self.ipopt)
         raw = self.ipopt.get("linear_solver", self.linear_solver)
         if raw not in get_args(LinearSolver):
             raise CollocationOptionsError(
