@@ -24,11 +24,17 @@ class CollocationOptionsError(ValueError):
     """An option of ``CollocationOptions`` out of its allowed set."""
 
 
+_IPOPT_ACCEPTED: set[str] = set()
+"""Raw option sets IPOPT has accepted in this process (``dataclasses.replace`` re-runs
+``__post_init__`` at every step of a homotopy or continuation)."""
+
+
 def _check_ipopt(raw: dict) -> None:
     """Let IPOPT itself check the raw options on a one-variable NLP (about 1 ms; ~10 ms and
     its option help printed for a bad value), so that a bad name or value is refused here,
-    naming the field, not inside a solve."""
-    if not raw:
+    naming the field, not inside a solve. Each accepted set is checked once."""
+    key = repr(sorted(raw.items()))
+    if not raw or key in _IPOPT_ACCEPTED:
         return
     import casadi as ca
 
@@ -41,6 +47,7 @@ def _check_ipopt(raw: dict) -> None:
         reason = lines[-1].split(".cpp:", 1)[-1].split(": ", 1)[-1]
         raise CollocationOptionsError(
             f"CollocationOptions.ipopt = {raw!r}: IPOPT refuses it ({reason})") from None
+    _IPOPT_ACCEPTED.add(key)
 
 
 @dataclass(frozen=True)
@@ -208,13 +215,13 @@ class CollocationOptions:
         if not isinstance(self.ipopt, dict):
             raise CollocationOptionsError(
                 f"CollocationOptions.ipopt = {self.ipopt!r}; need a dict of IPOPT options")
-        _check_ipopt(self.ipopt)
         raw = self.ipopt.get("linear_solver", self.linear_solver)
         if raw not in get_args(LinearSolver):
             raise CollocationOptionsError(
                 f"CollocationOptions.ipopt['linear_solver'] = {raw!r}; allowed: "
                 f"{get_args(LinearSolver)} (set CollocationOptions.linear_solver)"
             )
+        _check_ipopt(self.ipopt)
         if self.mu_strategy not in get_args(MuStrategy):
             raise CollocationOptionsError(
                 f"CollocationOptions.mu_strategy = {self.mu_strategy!r}; "
