@@ -50,6 +50,24 @@ def test_barrier_update_is_monotone_for_paper_adaptive_for_hard_and_recorded():
     assert run(paper_problem("table1"), raw).stats["mu_strategy"] == "adaptive"
 
 
+def test_mumps_analysis_amd_reaches_the_same_table1_optimum_as_ipopts_default():
+    """'amd' (AMD ordering, no MC64 permutation) only changes how MUMPS orders the KKT
+    matrix, so Table I hard HS N = 100 ends at the same optimum as under IPOPT's default
+    analysis; the stats say which analysis ran, and SPRAL gets no MUMPS options."""
+    with pytest.raises(CollocationOptionsError, match="mumps_analysis = 'metis'"):
+        CollocationOptions(mumps_analysis="metis")
+    assert "mumps_pivot_order" not in CollocationOptions(linear_solver="spral").ipopt_options()
+    p = paper_problem("table1")
+    amd = run(p, CollocationOptions(N=100))
+    default = run(p, CollocationOptions(N=100, mumps_analysis="ipopt"))
+    assert amd.success and default.success
+    assert (amd.stats["mumps_pivot_order"], amd.stats["mumps_permuting_scaling"]) == (0, 0)
+    assert (default.stats["mumps_pivot_order"], default.stats["mumps_permuting_scaling"]) == (7, 7)
+    assert amd.stats["objective"] == pytest.approx(default.stats["objective"], rel=1e-6)
+    assert np.max(np.abs(amd.solution.Q - default.solution.Q)) < 1e-3 * np.max(
+        np.abs(default.solution.Q))
+
+
 @pytest.mark.parametrize(("kw", "pattern"), [
     ({"linear_solver": "ma27"}, r"linear_solver = 'ma27'; allowed: \('mumps', 'spral'\)"),
     ({"ipopt": {"linear_solver": "ma97"}}, r"ipopt\['linear_solver'\] = 'ma97'"),

@@ -18,6 +18,7 @@ Start = Literal["auto", "direct", "homotopy"]
 Derivatives = Literal["blocks", "casadi"]
 MuStrategy = Literal["auto", "adaptive", "monotone"]
 LinearSolver = Literal["mumps", "spral"]
+MumpsAnalysis = Literal["amd", "ipopt"]
 
 
 class CollocationOptionsError(ValueError):
@@ -138,6 +139,27 @@ class CollocationOptions:
     against 0.24 s, 2026-12-15). The HSL solvers need a library this build does not have:
     IPOPT stops with Invalid_Option, and asking for 'ma97' crashed the process, so
     ``ipopt`` may not name another one."""
+    mumps_analysis: MumpsAnalysis = "amd"
+    """How MUMPS orders the KKT matrix before factorising it ('mumps' only). 'amd': the
+    approximate minimum degree ordering (``mumps_pivot_order`` 0) with no maximum-transversal
+    permutation (``mumps_permuting_scaling`` 0); 'ipopt': IPOPT's defaults (automatic
+    ordering, MC64 permutation and scaling, 7 and 7). MUMPS's scaling (``mumps_scaling``)
+    stays IPOPT's automatic one in both. Why 'amd': the MC64 step of the analysis grows
+    faster than the mesh and is paid once per IPOPT call. Table I hard HS, cold, IPOPT's
+    ``print_timing_statistics``, 2026-12-15: the symbolic factorisation took 0.028 /
+    0.415 / 1.76 s at N = 100 / 400 / 1000 with 'ipopt', 0.003 / 0.013 / 0.034 s with
+    'amd', for the same 17-18 iterations and optimum; the solve 0.24 / 1.54 / 4.60 s
+    against 0.20 / 0.98 / 2.66 s. The factor has 2.3 M entries at N = 1000 (0.23 M at
+    100), fronts of at most 46. Over the paper scenarios (HS, cold, both formulations,
+    hard Table IV left out above N = 100) the iteration counts change both ways, since
+    the pivot sequence differs: at N = 100 the same optima in the same iterations except
+    hard table2 (86 against 76 iterations, J 0.049155 against 0.049137), paper table4
+    (333 / 279) and paper trapezoidal table2 (52 / 41); summed wall time over the
+    scenarios at N = 400 hard 14.9 / 15.0 s, paper 11.9 / 23.7 s, at N = 1000 hard 66.8 /
+    90.9 s, paper 59.9 / 44.4 s (paper table4 247 iterations against 75; paper table2
+    reaches J 0.04893 against 0.05247). With MUMPS's scaling off as well
+    (``mumps_scaling`` 0) paper HS table4 N = 100 did not converge in 1000 iterations,
+    so that is not part of 'amd'."""
     derivatives: Derivatives = "blocks"
     """How IPOPT's derivatives are made. 'blocks': assembled from per-point Jacobians and
     per-point Lagrangian Hessians mapped over the mesh (``pointfuns.py``, ``assembly.py``;
@@ -212,6 +234,11 @@ class CollocationOptions:
                 f"CollocationOptions.linear_solver = {self.linear_solver!r}; "
                 f"allowed: {get_args(LinearSolver)}"
             )
+        if self.mumps_analysis not in get_args(MumpsAnalysis):
+            raise CollocationOptionsError(
+                f"CollocationOptions.mumps_analysis = {self.mumps_analysis!r}; "
+                f"allowed: {get_args(MumpsAnalysis)}"
+            )
         if not isinstance(self.ipopt, dict):
             raise CollocationOptionsError(
                 f"CollocationOptions.ipopt = {self.ipopt!r}; need a dict of IPOPT options")
@@ -257,5 +284,7 @@ class CollocationOptions:
             "linear_solver": self.linear_solver,
             "mu_strategy": self.resolved_mu_strategy,
         }
+        if self.linear_solver == "mumps" and self.mumps_analysis == "amd":
+            opts.update(mumps_pivot_order=0, mumps_permuting_scaling=0)
         opts.update(self.ipopt)
         return opts
