@@ -161,6 +161,11 @@ the adaptive mu oracle) is now most of the time: at N = 100 the NLP functions ta
 of ~24 ms per iteration, the Lagrangian Hessian 0.25 ms. Per-iteration time grows about
 linearly up to N = 200-400 and faster beyond (MUMPS; not resolved). Several local minima:
 HS N = 100 finds J = 0.0346, the other meshes 0.0696 (both 'paper' and 'hard').
+
+The part beyond linear was MUMPS's MC64 permutation, run in its analysis once per IPOPT
+call (1.76 s of a 4.6 s hard HS N = 1000 solve, 2026-12-15 21:20 UTC); since ``049a6b1``
+MUMPS orders by AMD without it (``CollocationOptions.mumps_analysis``), and that solve takes
+2.7 s (docs/results.md, "MUMPS's ordering changed").
 """
 
 from __future__ import annotations
