@@ -79,7 +79,9 @@ def solve_band(band: Band, stream: TextIO | None = None) -> list[dict]:
     """One row per cell of the band: step_length, duration, band, success (the solver's
     test), feasible (the evaluator's, ``problems.evaluator.FEASIBILITY_TOL``), status,
     energy_J (J), max_violation (unit of worst_constraint's family), worst_constraint,
-    solve_s (s), warm_from, message."""
+    solve_s (s), iterations (the solver's, every attempt of the cell), warm_from, and
+    message: why the cell failed (the solver's reason, or the error that left it without
+    a problem, e.g. an unreachable step)."""
     from gaitbench.methods import solve
     from gaitbench.problems import Problem
     from gaitbench.problems.evaluator import feasible, worst_family
@@ -98,7 +100,8 @@ def solve_band(band: Band, stream: TextIO | None = None) -> list[dict]:
         warm = near[0] if near else None
         row = dict(step_length=L, duration=T, band=band.index, success=False,
                    feasible=None, status="error", energy_J=math.nan, max_violation=math.nan,
-                   worst_constraint="", solve_s=math.nan, warm_from="", message="")
+                   worst_constraint="", solve_s=math.nan, iterations=math.nan, warm_from="",
+                   message="")
         try:
             problem = Problem(dataclasses.replace(band.base, **changes))
             res = solve(problem, label.method, options, solved.get(warm))
@@ -109,6 +112,8 @@ def solve_band(band: Band, stream: TextIO | None = None) -> list[dict]:
                        max_violation=ev.max_violation if ev else math.nan,
                        worst_constraint=worst_family(ev.violations) if ev else "",
                        solve_s=res.stats.get("solve_s", math.nan),
+                       iterations=res.stats.get("iterations", math.nan),
+                       message="" if res.success else res.message,
                        warm_from="" if warm is None else
                        f"L{lengths[warm[0]]:.3f}_T{durations[warm[1]]:.3f}")
             if res.success:

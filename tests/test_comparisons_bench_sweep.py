@@ -96,6 +96,24 @@ def test_sweep_warm_starts_from_neighbours_and_maps_failures(stand_in, tmp_path,
     assert long["feasible"].isna().all()  # no motion, no verdict
 
 
+def test_a_failed_solve_keeps_its_reason_and_iterations_in_the_sweep_table(
+        stand_in, monkeypatch, tmp_path, capsys):
+    def fail(problem, options, guess):
+        return SolveResult(problem.name, "collocation", False, "Infeasible_Problem_Detected",
+                           message="IPOPT: Infeasible_Problem_Detected; homotopy solved down "
+                           "to s = 0.01", stats={"solve_s": 2.5, "iterations": 1234})
+    monkeypatch.setitem(registry._REGISTRY, "collocation",
+                        registry.MethodSpec("collocation", StandInOptions, fail))
+    out = tmp_path / "f"
+    assert main(["sweep", "--lengths", "0.5:0.51:2", "--durations", "0.32:0.34:2",
+                 "--method", "stand-in", "--out", str(out)]) == 1
+    df = pd.read_csv(out / "sweep.csv", keep_default_na=False, na_values=[""])
+    assert list(df["status"]) == ["Infeasible_Problem_Detected"] * 4
+    assert df["message"].str.contains("homotopy solved down to s = 0.01").all()
+    assert list(df["iterations"]) == [1234] * 4
+    assert df["feasible"].isna().all()
+
+
 def test_bad_grid_is_a_usage_error(capsys):
     assert main(["sweep", "--lengths", "0.5:0.6"]) == 2
     assert "START:STOP:COUNT" in capsys.readouterr().err
