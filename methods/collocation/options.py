@@ -154,7 +154,8 @@ class CollocationOptions:
     hard Table IV left out above N = 100) the iteration counts change both ways, since
     the pivot sequence differs: at N = 100 the same optima in the same iterations except
     hard table2 (86 against 76 iterations, J 0.049155 against 0.049137), paper table4
-    (333 / 279) and paper trapezoidal table2 (52 / 41); summed wall time over the
+    (333 / 279) and paper trapezoidal table2 (52 / 41), hard table4 infeasible with
+    both; summed wall time over the
     scenarios at N = 400 hard 14.9 / 15.0 s, paper 11.9 / 23.7 s, at N = 1000 hard 66.8 /
     90.9 s, paper 59.9 / 44.4 s (paper table4 247 iterations against 75; paper table2
     reaches J 0.04893 against 0.05247). With MUMPS's scaling off as well
