@@ -51,6 +51,13 @@ def _check_ipopt(raw: dict) -> None:
     _IPOPT_ACCEPTED.add(key)
 
 
+def _check_choice(name: str, value: Any, choices: Any) -> None:
+    """Refuse ``value`` of field ``name`` unless it is one of the Literal ``choices``."""
+    if value not in get_args(choices):
+        raise CollocationOptionsError(
+            f"CollocationOptions.{name} = {value!r}; allowed: {get_args(choices)}")
+
+
 @dataclass(frozen=True)
 class CollocationOptions:
     """How the swing problem is transcribed and how IPOPT solves it."""
@@ -187,15 +194,8 @@ class CollocationOptions:
     paper N = 1000 7.7 s against 8.0 s (14.8 s cpu)."""
 
     def __post_init__(self):
-        if self.formulation not in get_args(Formulation):
-            raise CollocationOptionsError(
-                f"CollocationOptions.formulation = {self.formulation!r}; "
-                f"allowed: {get_args(Formulation)}"
-            )
-        if self.scheme not in get_args(Scheme):
-            raise CollocationOptionsError(
-                f"CollocationOptions.scheme = {self.scheme!r}; allowed: {get_args(Scheme)}"
-            )
+        _check_choice("formulation", self.formulation, Formulation)
+        _check_choice("scheme", self.scheme, Scheme)
         if not (math.isfinite(self.obstacle_walk_from) and self.obstacle_walk_from >= 0):
             raise CollocationOptionsError(
                 f"CollocationOptions.obstacle_walk_from = {self.obstacle_walk_from!r}; need a "
@@ -206,15 +206,8 @@ class CollocationOptions:
             raise CollocationOptionsError(
                 f"CollocationOptions.degree = {self.degree!r}; allowed: 1..9"
             )
-        if self.derivatives not in get_args(Derivatives):
-            raise CollocationOptionsError(
-                f"CollocationOptions.derivatives = {self.derivatives!r}; "
-                f"allowed: {get_args(Derivatives)}"
-            )
-        if self.start not in get_args(Start):
-            raise CollocationOptionsError(
-                f"CollocationOptions.start = {self.start!r}; allowed: {get_args(Start)}"
-            )
+        _check_choice("derivatives", self.derivatives, Derivatives)
+        _check_choice("start", self.start, Start)
         hs = tuple(self.homotopy_s)
         if any(v <= 0 for v in hs) or any(a <= b for a, b in pairwise(hs)):
             raise CollocationOptionsError(
@@ -230,16 +223,8 @@ class CollocationOptions:
         if not (isinstance(self.tol, int | float) and math.isfinite(self.tol) and self.tol > 0):
             raise CollocationOptionsError(
                 f"CollocationOptions.tol = {self.tol!r}; need a finite number > 0")
-        if self.linear_solver not in get_args(LinearSolver):
-            raise CollocationOptionsError(
-                f"CollocationOptions.linear_solver = {self.linear_solver!r}; "
-                f"allowed: {get_args(LinearSolver)}"
-            )
-        if self.mumps_analysis not in get_args(MumpsAnalysis):
-            raise CollocationOptionsError(
-                f"CollocationOptions.mumps_analysis = {self.mumps_analysis!r}; "
-                f"allowed: {get_args(MumpsAnalysis)}"
-            )
+        _check_choice("linear_solver", self.linear_solver, LinearSolver)
+        _check_choice("mumps_analysis", self.mumps_analysis, MumpsAnalysis)
         if not isinstance(self.ipopt, dict):
             raise CollocationOptionsError(
                 f"CollocationOptions.ipopt = {self.ipopt!r}; need a dict of IPOPT options")
@@ -250,11 +235,7 @@ class CollocationOptions:
                 f"{get_args(LinearSolver)} (set CollocationOptions.linear_solver)"
             )
         _check_ipopt(self.ipopt)
-        if self.mu_strategy not in get_args(MuStrategy):
-            raise CollocationOptionsError(
-                f"CollocationOptions.mu_strategy = {self.mu_strategy!r}; "
-                f"allowed: {get_args(MuStrategy)}"
-            )
+        _check_choice("mu_strategy", self.mu_strategy, MuStrategy)
         if not isinstance(self.max_iter, int) or self.max_iter < 0:
             raise CollocationOptionsError(
                 f"CollocationOptions.max_iter = {self.max_iter!r}; need an int >= 0")
