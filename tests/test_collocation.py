@@ -344,6 +344,26 @@ def test_history_holds_every_ipopt_solve_of_the_homotopy():
     assert [h["iter"] for h in res.history] == list(range(len(res.history)))
 
 
+def test_a_failed_warm_attempt_is_not_solved_again_as_the_homotopys_direct_step():
+    """From a solution on the same NLP the first attempt is the warm direct solve; when it
+    fails, the homotopy's direct step would be the same IPOPT call from the same point, so
+    it is logged as not repeated, and every iteration counted is one of a logged solve."""
+    from dataclasses import replace
+
+    p = paper_problem("table1")
+    opts = CollocationOptions(N=20, max_iter=2)  # the options are part of the NLP's key
+    unfinished = run(p, opts)  # stopped at max_iter, but on this NLP
+    near = Problem(replace(p.scenario, step_length=p.scenario.step_length + 0.02))
+    res = run(near, opts, unfinished)
+    assert not res.success
+    log = res.stats["homotopy"].split("; ")
+    assert log[0] == "warm (primal + dual) Maximum_Iterations_Exceeded 2 it"
+    assert log[1] == "direct = the first attempt, not repeated"
+    logged = [int(entry.split()[-2]) for entry in log if entry.endswith(" it")]
+    assert res.stats["iterations"] == sum(logged)
+    assert len(res.history) == res.stats["iterations"] + len(logged)
+
+
 def test_walks_in_step_length_and_obstacle_height_reuse_each_solution():
     """Each step of a walk starts from the last solution: on the same NLP (step length) a
     warm re-solve, on the NLP of another obstacle height with the multipliers carried

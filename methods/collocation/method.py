@@ -297,7 +297,11 @@ def homotopy(problem: Problem, options: CollocationOptions, guess: SolveResult |
     setup_s = time.perf_counter() - t_start - pre_s
     todo = [*options.homotopy_s, 0.0]
     outs, reached, retried = [], math.inf, set()
-    if options.homotopy_direct_first:
+    if options.homotopy_direct_first and prior is not None and prior.stats["start"] == start:
+        # the failed first attempt was this very IPOPT call (the same NLP, start point and
+        # options; IPOPT is deterministic here), so it is not repeated
+        log.append("direct = the first attempt, not repeated")
+    elif options.homotopy_direct_first:
         out = tr.solve(tau_f, lbx, ubx, w0, lam_x0, lam_g0)
         outs.append(out)
         log.append(f"direct {out.stats.get('return_status')} {out.stats.get('iter_count')} it")
