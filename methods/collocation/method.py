@@ -86,12 +86,14 @@ def clear_cache() -> None:
     _CACHE.clear()
 
 
-def _mumps_stats(options: CollocationOptions) -> dict:
-    """MUMPS's ordering and permutation options as IPOPT got them (7 = IPOPT's default);
-    None under another linear solver."""
+def _ipopt_stats(options: CollocationOptions) -> dict:
+    """The IPOPT options a result records as IPOPT got them: the barrier update, and
+    MUMPS's ordering and permutation (7 = IPOPT's default; None under another linear
+    solver)."""
     opts, mumps = options.ipopt_options(), options.linear_solver == "mumps"
-    return {k: opts.get(k, 7) if mumps else None
-            for k in ("mumps_pivot_order", "mumps_permuting_scaling")}
+    return {"mu_strategy": opts["mu_strategy"],
+            **{k: opts.get(k, 7) if mumps else None
+               for k in ("mumps_pivot_order", "mumps_permuting_scaling")}}
 
 
 def _primal_guess(problem, options, tr, tau, guess):
@@ -396,8 +398,7 @@ def _result(problem, options, tr: Transcription, tau_f, tau, outs: list[IpoptOut
         "n_variables": int(out.w.size),
         "n_constraints": int(out.lam_g.size),
         "n_points": int(tr.layout.K),
-        "mu_strategy": options.ipopt_options()["mu_strategy"],
-        **_mumps_stats(options),
+        **_ipopt_stats(options),
     }
     success = bool(st.get("success", False))
     return SolveResult(
