@@ -263,12 +263,12 @@ class Problem:
             (x (K, 2n), Q (K, n)).
         """
         qa, dqa = neutral_motion(self, self.guess_info, K)
-        x = np.zeros((K, 2 * self.n))
-        Q = np.zeros((K, self.n))
-        for k in range(K):
-            x[k] = self._state(qa[k], dqa[k])
-            Q[k] = np.array(self.model.potential_gradient(qa[k])).ravel()
-        return x, np.clip(Q, -self.torque_max, self.torque_max)
+        n = self.n
+        # one mapped call per function over the K nodes: M (n, K n) side by side, dV/dq (n, K)
+        M = np.array(self.model.mass_matrix.map(K)(qa.T)).reshape(n, K, n)
+        p = np.einsum("ikj,kj->ki", M, dqa)
+        Q = np.array(self.model.potential_gradient.map(K)(qa.T)).T
+        return np.hstack([qa, p]), np.clip(Q, -self.torque_max, self.torque_max)
 
 
 @functools.lru_cache(maxsize=32)
