@@ -109,6 +109,43 @@ def test_blas_threads_option_reaches_openblas_and_leaves_the_solution_alone():
     assert res[1].stats["objective"] == pytest.approx(res[2].stats["objective"], rel=1e-10)
 
 
+def test_blas_threads_reach_the_openblas_copy_that_mumps_calls():
+    """casadi's wheel ships its OpenBLAS as separate files (``.so``, ``.so.0``, ``.so.0.3``)
+    and MUMPS calls the copy of its soname. With IPOPT loaded before the option is first
+    applied (here by the neutral guess's small IPOPT solve), the option must
+    set that copy's thread count and must not map a second, unused copy. In a fresh
+    process, because a process that applied the option earlier has settled which copy
+    MUMPS uses."""
+    import subprocess
+    import sys
+
+    script = """
+import ctypes, json
+from gaitbench.methods.collocation import CollocationOptions, run
+from gaitbench.methods.collocation.blas import mapped_copies
+from gaitbench.problems import Problem, paper_problem
+problem = Problem(paper_problem("table1").scenario)
+problem.initial_guess(3)  # the guess's small NLP loads IPOPT, and MUMPS's OpenBLAS
+before, seen = mapped_copies(), []
+for n in (2, 1):
+    ok = run(problem, CollocationOptions(formulation="paper", N=20, blas_threads=n)).success
+    seen.append([n, ok, mapped_copies(),
+                 [ctypes.CDLL(p).openblas_get_num_threads() for p in mapped_copies()]])
+print(json.dumps([before, seen]))
+"""
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    import json
+
+    before, seen = json.loads(out.stdout.strip().splitlines()[-1])
+    if not before:
+        pytest.skip("no casadi OpenBLAS mapped here (another BLAS, or no /proc/self/maps)")
+    for n, ok, copies, threads in seen:
+        assert ok
+        assert copies == before  # no second copy mapped
+        assert threads == [n] * len(before)
+
 def test_failure_is_a_result_with_ipopt_status():
     res = run(paper_problem("table1"), CollocationOptions(formulation="paper", N=20, max_iter=2))
     assert not res.success
