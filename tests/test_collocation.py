@@ -105,6 +105,7 @@ def test_blas_threads_option_reaches_openblas_and_leaves_the_solution_alone():
         assert res[n].success, res[n].status
         if blas_threads() is not None:  # casadi builds without a bundled OpenBLAS
             assert blas_threads() == n
+            assert res[n].stats["blas_threads"] == n  # recorded with the result
     assert res[1].stats["iterations"] == res[2].stats["iterations"]
     assert res[1].stats["objective"] == pytest.approx(res[2].stats["objective"], rel=1e-10)
 

@@ -35,7 +35,7 @@ from gaitbench.problems.result import Costate, Solution, SolveResult
 
 from . import mesh_transfer
 from .biped import algebraic_guess, contact_relaxed_ub, point_model, structure_key
-from .blas import set_blas_threads
+from .blas import blas_threads, set_blas_threads
 from .interpolant import SchemeInterpolant
 from .options import CollocationOptions
 from .schemes import scheme_table
@@ -89,9 +89,9 @@ def clear_cache() -> None:
 def _ipopt_stats(options: CollocationOptions) -> dict:
     """The IPOPT options a result records as IPOPT got them: the barrier update, and
     MUMPS's ordering and permutation (7 = IPOPT's default; None under another linear
-    solver)."""
+    solver), and the thread count MUMPS's BLAS reports (None without casadi's OpenBLAS)."""
     opts, mumps = options.ipopt_options(), options.linear_solver == "mumps"
-    return {"mu_strategy": opts["mu_strategy"],
+    return {"mu_strategy": opts["mu_strategy"], "blas_threads": blas_threads(),
             **{k: opts.get(k, 7) if mumps else None
                for k in ("mumps_pivot_order", "mumps_permuting_scaling")}}
 
