@@ -117,6 +117,7 @@ def test_blas_threads_reach_the_openblas_copy_that_mumps_calls():
     set that copy's thread count and must not map a second, unused copy. In a fresh
     process, because a process that applied the option earlier has settled which copy
     MUMPS uses."""
+    import json
     import subprocess
     import sys
 
@@ -137,8 +138,6 @@ print(json.dumps([before, seen]))
     out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
                          timeout=300)
     assert out.returncode == 0, out.stderr[-2000:]
-    import json
-
     before, seen = json.loads(out.stdout.strip().splitlines()[-1])
     if not before:
         pytest.skip("no casadi OpenBLAS mapped here (another BLAS, or no /proc/self/maps)")
@@ -146,6 +145,7 @@ print(json.dumps([before, seen]))
         assert ok
         assert copies == before  # no second copy mapped
         assert threads == [n] * len(before)
+
 
 def test_failure_is_a_result_with_ipopt_status():
     res = run(paper_problem("table1"), CollocationOptions(formulation="paper", N=20, max_iter=2))

@@ -20,7 +20,8 @@ of one thread per core. IPOPT is loaded first whenever something solved with it 
 the first collocation solve of the process: another method's cold start (the neutral
 guess solves a small NLP with IPOPT since commit ``8ed075b``; SCP's, for one), or
 ``CollocationOptions`` with raw ``ipopt`` options (checked by building a solver). So the
-plugin is loaded first here and the copy it mapped is the one set (``/proc/self/maps``).
+thread count is now set through MUMPS's own library handle, which resolves to the copy it
+links (``/proc/self/maps`` finds the library).
 Measured (Table I hard Hermite-Simpson N = 1000 cold, 2-core AMD EPYC guest, 2026-12-21):
 with the setting lost, a second OpenBLAS thread spun in ``sched_yield`` through the solve,
 2.4 s of system time in 4.3 s of IPOPT's CPU time.
@@ -37,30 +38,41 @@ import casadi
 _STEM = "libcasadi-tp-openblas"
 
 
-def mapped_copies() -> list[str]:
-    """Paths of the copies of casadi's OpenBLAS this process has mapped (Linux; [] where
+def _mapped(stem: str) -> list[str]:
+    """Paths of the mapped libraries whose file name starts with ``stem`` (Linux; [] where
     ``/proc/self/maps`` does not exist)."""
     maps = Path("/proc/self/maps")
     if not maps.exists():
         return []
     paths = []
     for line in maps.read_text().splitlines():
-        path = line.split()[-1] if len(line.split()) >= 6 else ""
-        if Path(path).name.startswith(_STEM) and path not in paths:
+        fields = line.split()
+        path = fields[-1] if len(fields) >= 6 else ""
+        if Path(path).name.startswith(stem) and path not in paths:
             paths.append(path)
     return paths
 
 
+def mapped_copies() -> list[str]:
+    """Paths of the copies of casadi's OpenBLAS this process has mapped."""
+    return _mapped(_STEM)
+
+
 @functools.cache
 def _openblas() -> ctypes.CDLL | None:
-    """The copy of casadi's bundled OpenBLAS that IPOPT's MUMPS calls, or None."""
-    if not mapped_copies():
-        casadi.load_nlpsol("ipopt")  # maps MUMPS's copy (no solve has loaded it yet)
+    """A handle whose ``openblas_*`` symbols are those of the copy MUMPS calls, or None.
+
+    It is MUMPS's own library: a symbol looked up through a library's handle resolves in
+    that library's dependencies, so whatever other copy is mapped, the lookup finds the
+    one MUMPS links. Without ``/proc/self/maps``, the first bundled copy (the behaviour
+    before 2026-12-21)."""
+    if not _mapped("libcoinmumps"):
+        casadi.load_nlpsol("ipopt")  # maps MUMPS and its OpenBLAS (no solve has yet)
     here = Path(casadi.__file__).parent
-    candidates = mapped_copies() or [str(p) for p in sorted(here.glob(_STEM + "*"))]
+    candidates = _mapped("libcoinmumps") or [str(p) for p in sorted(here.glob(_STEM + "*"))]
     for path in candidates:
         try:
-            lib = ctypes.CDLL(path)  # the mapped copy's own handle: same path, same object
+            lib = ctypes.CDLL(path)  # a mapped library's path: its existing handle
         except OSError:
             continue
         if hasattr(lib, "openblas_set_num_threads"):

@@ -194,10 +194,10 @@ class CollocationOptions:
     paper N = 1000 7.7 s against 8.0 s (14.8 s cpu). Until 2026-12-21, in a process where
     IPOPT was loaded before the first collocation solve (another method's neutral guess,
     raw ``ipopt`` options), the setting reached an unused copy of the library and MUMPS ran
-    on one thread per core (``blas.py``). Measured after
-    the fix, Table I hard HS N = 1000 cold, 2-core AMD EPYC guest, 3 alternating pairs of
-    2 solves: 1 thread 5.2-7.4 s wall (cpu the same), 2 threads 5.8-6.9 s wall and
-    8.6-9.7 s cpu, 2.5-2.8 s of it system time from the second thread's spinning."""
+    on one thread per core (``blas.py``). Measured after the fix, Table I hard HS
+    N = 1000 cold, 2-core AMD EPYC guest, 3 alternating pairs of 2 solves: 1 thread
+    5.2-7.4 s wall (cpu the same), 2 threads 5.8-6.9 s wall and 8.6-9.7 s cpu, 2.5-2.8 s
+    of it system time from the second thread's spinning."""
 
     def __post_init__(self):
         _check_choice("formulation", self.formulation, Formulation)
