@@ -29,6 +29,7 @@ with the setting lost, a second OpenBLAS thread spun in ``sched_yield`` through 
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import functools
 from pathlib import Path
@@ -67,7 +68,10 @@ def _openblas() -> ctypes.CDLL | None:
     one MUMPS links. Without ``/proc/self/maps``, the first bundled copy (the behaviour
     before 2026-12-21)."""
     if not _mapped("libcoinmumps"):
-        casadi.load_nlpsol("ipopt")  # maps MUMPS and its OpenBLAS (no solve has yet)
+        # maps MUMPS and its OpenBLAS (no solve has yet); without the IPOPT plugin the
+        # solve itself will say so
+        with contextlib.suppress(RuntimeError):
+            casadi.load_nlpsol("ipopt")
     here = Path(casadi.__file__).parent
     candidates = _mapped("libcoinmumps") or [str(p) for p in sorted(here.glob(_STEM + "*"))]
     for path in candidates:
