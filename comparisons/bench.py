@@ -120,7 +120,8 @@ def bench_figure(ok: pd.DataFrame, sizes: list[int], schemes: list[str], title: 
 
 def provenance(scenario: str, formulation: str) -> dict[str, str]:
     """Columns that name what produced a bench table: scenario, formulation and
-    ``environment.stamp()`` (date, cpu, versions, commit)."""
+    ``environment.stamp()`` (date, cpu, versions, commit), taken when the benchmark starts
+    (a commit made while it runs is not the code it ran)."""
     from .environment import stamp
 
     return {"scenario": scenario, "formulation": formulation, **stamp()}
@@ -136,6 +137,7 @@ def bench_command(args, stream: TextIO) -> int:
     schemes = parse_list(args.schemes, str, "--schemes")
     problem = Problem(get_scenario(args.scenario))
     out = output_dir(args.out, "--out")
+    stamp = provenance(problem.name, args.formulation)  # the commit and time it started at
     df = run_bench(problem, sizes, schemes, args.formulation, stream)
     ok = df[df["success"]]
     fits = pd.DataFrame(
@@ -145,7 +147,6 @@ def bench_command(args, stream: TextIO) -> int:
          for (s, st), g in ok.groupby(["scheme", "start"])],
         columns=["scheme", "start", "exponent", "exponent_per_iteration", "points"],
     )
-    stamp = provenance(problem.name, args.formulation)
     df.assign(**stamp).to_csv(out / "bench.csv", index=False)
     fits.assign(**stamp).to_csv(out / "bench_fit.csv", index=False)
     save(bench_figure(ok, sizes, schemes, f"{problem.name}, {args.formulation}"),

@@ -22,6 +22,7 @@ import pandas as pd
 
 from gaitbench.problems import Scenario
 
+from .environment import stamp
 from .errors import UsageError
 from .executors import check
 from .executors import stream as run_stream
@@ -195,13 +196,13 @@ def _map(df: pd.DataFrame, column: str, title: str, cmap: str, limits=(None, Non
     return fig
 
 
-def with_provenance(df: pd.DataFrame, scenario: str, label: str) -> pd.DataFrame:
+def with_provenance(df: pd.DataFrame, scenario: str, label: str,
+                    started: dict[str, str] | None = None) -> pd.DataFrame:
     """``df`` with the base scenario, the method label (with its overrides) and
     ``environment.stamp()`` (date, cpu, versions, commit) as columns, so that a sweep.csv
-    names what produced it."""
-    from .environment import stamp
-
-    return df.assign(scenario=scenario, method=label, **stamp())
+    names what produced it: ``started``, the stamp taken when the sweep began (a commit
+    made while it runs is not the code it ran), else one taken now."""
+    return df.assign(scenario=scenario, method=label, **(started or stamp()))
 
 
 def sweep_command(args, stream: TextIO) -> int:
@@ -218,9 +219,10 @@ def sweep_command(args, stream: TextIO) -> int:
     if args.obstacle is not None and not (math.isfinite(args.obstacle) and args.obstacle >= 0):
         raise UsageError(f"--obstacle {args.obstacle}: need a finite height >= 0 (m)")
     out = output_dir(args.out, "--out")
+    started = stamp()
     df = run_sweep(base, lengths, durations, args.method, args.obstacle, stream,
                    workers=args.jobs, executor=args.executor, scheduler=args.scheduler)
-    df = with_provenance(df, base.name, args.method)
+    df = with_provenance(df, base.name, args.method, started)
     df.to_csv(out / "sweep.csv", index=False)
     energy = df.assign(energy_J=df["energy_J"].where(df["success"]))
     save(_map(energy, "energy_J", f"{base.name}, {args.method}: energy E (J), converged "

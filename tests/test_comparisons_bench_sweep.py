@@ -176,3 +176,37 @@ def test_sweep_verdict_keeps_converged_and_feasible_apart():
     assert verdict(True, True) == "ok"
     assert verdict(True, False) == "infeasible"
     assert verdict(False, True) == verdict(False, None) == "failed"
+
+
+def test_bench_and_sweep_tables_name_the_commit_they_started_at(stand_in, monkeypatch,
+                                                                 tmp_path, capsys):
+    """A commit made while a sweep or benchmark runs is not the code it ran: the stamp in
+    the table is the one taken before the first solve."""
+    from gaitbench.comparisons import environment, sweep
+
+    solves = []
+    stamps = iter(["started", "later", "later", "later"])
+
+    def fake_stamp():
+        return {"date": "d", "cpu": "c", "versions": "v",
+                "commit": f"{next(stamps)} after {len(solves)} solves"}
+
+    monkeypatch.setattr(environment, "stamp", fake_stamp)
+    monkeypatch.setattr(sweep, "stamp", fake_stamp)
+
+    def counting(problem, options, guess):
+        solves.append(problem.name)
+        return _run(problem, options, guess)
+
+    monkeypatch.setitem(registry._REGISTRY, "collocation",
+                        registry.MethodSpec("collocation", StandInOptions, counting))
+    main(["sweep", "--lengths", "0.5:0.52:2", "--durations", "0.32:0.34:2",
+          "--method", "stand-in", "--out", str(tmp_path / "s")])
+    assert len(solves) >= 3
+    assert set(pd.read_csv(tmp_path / "s" / "sweep.csv")["commit"]) == {"started after 0 solves"}
+    solves.clear()
+    stamps = iter(["started", "later"])
+    assert main(["bench", "--sizes", "10,20", "--schemes", "trapezoidal", "--out",
+                 str(tmp_path / "b")]) == 0
+    for name in ("bench.csv", "bench_fit.csv"):
+        assert set(pd.read_csv(tmp_path / "b" / name)["commit"]) == {"started after 0 solves"}
