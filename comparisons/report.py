@@ -103,7 +103,8 @@ COLUMN_UNITS = {
                      "fraction of Q_max, contact_A / contact_B N",
     "dyn_consistency": "re-simulated final heel position minus its target (m)",
     "total_s": "wall time of the run (s)",
-    "status": "the solver's status where it did not converge",
+    "status": "the solver's status where it did not converge; where it converged to an "
+              "infeasible motion, the checks that motion failed (value > tolerance)",
     "success_pct, feasible_pct": "share of the method's runs (%)",
     "*_ratio": "shifted geometric mean / best method's (adimensional)",
 }
@@ -131,15 +132,18 @@ def render(tables: list[tuple[str, str, pd.DataFrame]], fmt: str) -> str:
 
 
 def fill_from_logs(df: pd.DataFrame, directory: str | Path) -> pd.DataFrame:
-    """``df`` with worst_constraint and feasible filled in from each run's log where they
-    are missing (a table written before the columns existed); rows without a readable log
-    stay as they are."""
+    """``df`` with worst_constraint, feasible and failed_checks filled in from each run's
+    log where they are missing (a table written before the columns existed); rows without
+    a readable log stay as they are."""
     from gaitbench.logs import LogError, read
-    from gaitbench.problems.evaluator import feasible, worst_family
+    from gaitbench.problems.evaluator import worst_family
+
+    from .results import failed_checks
 
     df = df.copy()
     for i, row in df.iterrows():
-        missing = pd.isna(row["worst_constraint"]) or pd.isna(row["feasible"])
+        missing = (pd.isna(row["worst_constraint"]) or pd.isna(row["feasible"])
+                   or pd.isna(row["failed_checks"]))
         path = row_log(directory, row)
         if not missing or path is None:
             continue
@@ -152,8 +156,11 @@ def fill_from_logs(df: pd.DataFrame, directory: str | Path) -> pd.DataFrame:
             continue
         if pd.isna(row["worst_constraint"]):
             df.loc[i, "worst_constraint"] = worst_family(families)
+        checks = failed_checks(families, record.get("dyn_consistency"))
         if pd.isna(row["feasible"]):
-            df.loc[i, "feasible"] = feasible(families, record.get("dyn_consistency"))
+            df.loc[i, "feasible"] = not checks
+        if pd.isna(row["failed_checks"]):
+            df.loc[i, "failed_checks"] = checks
     return df
 
 

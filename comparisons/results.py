@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from gaitbench.problems.evaluator import feasible, worst_family
+from gaitbench.problems.evaluator import infeasibilities, worst_family
 
 from .errors import ResultsFileError
 
@@ -45,6 +45,7 @@ COLUMNS: dict[str, str] = {
     "cost_penalized": "float64",
     "max_violation": "float64",
     "worst_constraint": "string",
+    "failed_checks": "string",
     "dyn_consistency": "float64",
     "min_N_A": "float64",
     "min_N_B": "float64",
@@ -64,7 +65,10 @@ COLUMNS: dict[str, str] = {
 """Column -> pandas dtype. scenario_hash is ``Scenario.digest()`` of the scenario run (empty
 when it could not be read); method is the suite label, solver the registry name;
 peak_torque is the largest over the active joints (N m); worst_constraint is the
-evaluator's constraint family of max_violation ('' when every constraint is met); message is
+evaluator's constraint family of max_violation ('' when every constraint is met; the families
+have different units, so it need not be a failing one); failed_checks lists every check that
+made the motion infeasible, 'name value > tolerance' joined by '; ' ('' when feasible,
+empty without an evaluation or in a table written before 2026-12-21); message is
 the first line of a failure's reason (cut at 300 characters, marked by '...');
 guess_from names the run whose result was this run's guess and whether it was solved in
 the same job or read back from its log (its time is not in this row's); feasible
@@ -97,6 +101,13 @@ def _num(value: Any) -> float:
     except (TypeError, ValueError):
         return math.nan
     return v
+
+
+def failed_checks(violations: dict[str, float], dyn_consistency: float) -> str:
+    """The ``failed_checks`` cell: every check of ``problems.evaluator.infeasibilities``
+    the motion fails, 'name value > tolerance' joined by '; ' ('' when it is feasible)."""
+    return "; ".join(f"{name} {v:.3g} > {tol:.3g}"
+                     for name, v, tol in infeasibilities(violations, dyn_consistency))
 
 
 def make_row(
@@ -146,7 +157,8 @@ def make_row(
                     "min_N_A", "min_N_B", "mean_speed_kmh", "single_support_pct"):
             row[key] = _num(getattr(ev, key, math.nan))
         row["worst_constraint"] = worst_family(ev.violations or {})
-        row["feasible"] = feasible(ev.violations or {}, ev.dyn_consistency)
+        row["failed_checks"] = failed_checks(ev.violations or {}, ev.dyn_consistency)
+        row["feasible"] = not row["failed_checks"]
         peaks = [abs(_num(v)) for v in (ev.peak_torque or ())]
         row["peak_torque"] = max(peaks) if peaks else math.nan
     elif "objective" in st:

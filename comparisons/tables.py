@@ -58,6 +58,15 @@ def canonical_order(df: pd.DataFrame) -> pd.DataFrame:
     return df.iloc[key.argsort(kind="stable")].reset_index(drop=True)
 
 
+def _status(r: pd.Series, ok: bool) -> str:
+    """A reproduction row's status cell: the solver's status of a failed run, the failed
+    checks of a converged infeasible one (blank in tables from before ``failed_checks``)."""
+    if not ok:
+        return "" if pd.isna(r["status"]) else str(r["status"])
+    checks = r.get("failed_checks")
+    return "" if checks is None or pd.isna(checks) else str(checks)
+
+
 def reproduction_table(df: pd.DataFrame, scenario: str) -> pd.DataFrame:
     """The paper's published values beside ours per method for one scenario.
 
@@ -66,7 +75,8 @@ def reproduction_table(df: pd.DataFrame, scenario: str) -> pd.DataFrame:
     dE_pct (relative difference to the paper's energy, %; successful runs only),
     mean_speed_kmh, single_support_pct, max_violation with worst_constraint (its
     constraint family, whose unit max_violation has), total_s (wall time of the run, s),
-    status (the solver's status where it did not succeed).
+    status (the solver's status where it did not succeed; where it converged to a motion
+    the evaluator finds infeasible, the checks that motion failed, ``failed_checks``).
     """
     rows = df[df["scenario"] == scenario]
     if rows.empty:
@@ -91,7 +101,7 @@ def reproduction_table(df: pd.DataFrame, scenario: str) -> pd.DataFrame:
                     "worst_constraint": "" if pd.isna(r["worst_constraint"])
                     else str(r["worst_constraint"]),
                     "total_s": float(r["total_s"]),
-                    "status": "" if ok or pd.isna(r["status"]) else str(r["status"])})
+                    "status": _status(r, ok)})
     table = pd.DataFrame(out).set_index("method")
     table["success"] = table["success"].astype("boolean")
     table["feasible"] = table["feasible"].astype("boolean")

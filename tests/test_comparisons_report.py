@@ -47,6 +47,20 @@ def test_reproduction_table_puts_the_paper_beside_each_method(results):
     assert t.loc["B", "dE_pct"] == pytest.approx(100 * (71.0 - 70.6) / 70.6)
 
 
+def test_a_converged_infeasible_run_shows_the_checks_it_failed_in_the_status_cell():
+    rows = [_row("table1", "A", True, 72.0, 1.0, 1.0, 10, 1.5e-11, 3e-3, 70.6, feasible=False),
+            _row("table1", "B", False, 150.0, 0.5, 2.5, 100, 1.0, 0.5, 70.6),
+            _row("table1", "C", True, 71.0, 1.0, 1.0, 10, 1e-9, 1e-4, 70.6)]
+    rows[0]["failed_checks"] = "dyn_consistency 0.003 > 0.001"
+    t = reproduction_table(frame(rows), "table1")
+    assert t.loc["A", "status"] == "dyn_consistency 0.003 > 0.001"
+    assert t.loc["B", "status"] == "failed"  # the solver's status where it failed
+    assert t.loc["C", "status"] == ""  # converged and feasible
+    # a table written before failed_checks existed: a blank cell, as before
+    old = frame(rows).assign(failed_checks=pd.NA)
+    assert reproduction_table(old, "table1").loc["A", "status"] == ""
+
+
 def test_method_comparison_is_shifted_geometric_means_normalised_to_the_best(results):
     t = method_comparison(results)
     assert t.loc["A", "success_pct"] == 100.0 and t.loc["B", "success_pct"] == 50.0
@@ -176,6 +190,8 @@ def test_the_feasible_column_is_filled_from_the_log_of_an_older_table(tmp_path, 
     filled = fill_from_logs(df, tmp_path)
     assert pd.notna(filled.loc[0, "feasible"]) and not filled.loc[0, "feasible"]
     assert filled.loc[0, "worst_constraint"] == "contact_A"
+    tol = FEASIBILITY_TOL["contact_A"]
+    assert filled.loc[0, "failed_checks"] == f"contact_A 20 > {tol:.3g}"
 
 
 def test_results_file_mode_follows_the_umask_and_long_messages_are_marked_cut(tmp_path):

@@ -349,6 +349,32 @@ def test_the_progress_line_says_when_a_converged_run_is_infeasible():
     assert "infeasible" not in status_line(3, 36, {**row, "feasible": True})
 
 
+def test_an_infeasible_row_names_the_checks_it_failed_not_its_largest_number():
+    """SCP N = 20 on Table I: the largest violation by value is the end state's 1.5e-11
+    (within its 1e-6), and the motion is infeasible because its re-simulated heel misses by
+    3 mm (DYNAMICS_TOL 1 mm). The row and the progress line say the second."""
+    from types import SimpleNamespace
+
+    from gaitbench.comparisons.results import make_row
+    from gaitbench.comparisons.runner import status_line
+    from gaitbench.comparisons.specs import SPECS
+
+    violations = {"end_state": 1.5e-11, "joint_bounds": 0.0, "clearance": 0.0,
+                  "torque_box": 0.0, "contact_A": 0.0, "contact_B": 0.0}
+    ev = SimpleNamespace(violations=violations, dyn_consistency=2.98e-3, energy_J=58.9,
+                         max_violation=1.5e-11, peak_torque=(57.7,))
+    res = SimpleNamespace(status="converged", success=True, message="", stats={},
+                          options={}, evaluation=ev)
+    row = make_row("table1", SPECS["scp"], res)
+    assert row["feasible"] is False and row["worst_constraint"] == "end_state"
+    assert row["failed_checks"] == "dyn_consistency 0.00298 > 0.001"
+    assert status_line(1, 1, row).endswith("(converged, infeasible: dyn_consistency 0.00298 > "
+                                           "0.001)")
+    ok = make_row("table1", SPECS["scp"], SimpleNamespace(
+        **{**vars(res), "evaluation": SimpleNamespace(**{**vars(ev), "dyn_consistency": 1e-4})}))
+    assert ok["feasible"] is True and ok["failed_checks"] == ""
+
+
 def test_the_row_and_its_log_name_the_same_commit(fake, tmp_path):
     """Both come from logs.provenance.checkout (the package's checkout, else the working
     directory's): a pip-installed copy once logged none while its row had one. And the
