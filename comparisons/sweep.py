@@ -80,12 +80,15 @@ def solve_band(band: Band, stream: TextIO | None = None) -> list[dict]:
     """One row per cell of the band: step_length, duration, band, success (the solver's
     test), feasible (the evaluator's, ``problems.evaluator.FEASIBILITY_TOL``), status,
     energy_J (J), max_violation (unit of worst_constraint's family), worst_constraint,
-    solve_s (s), iterations (the solver's, every attempt of the cell), warm_from, and
+    failed_checks (``results.failed_checks``: what made a motion infeasible), solve_s (s),
+    iterations (the solver's, every attempt of the cell), warm_from, and
     message: why the cell failed (the solver's reason, or the error that left it without
     a problem, e.g. an unreachable step)."""
     from gaitbench.methods import solve
     from gaitbench.problems import Problem
-    from gaitbench.problems.evaluator import feasible, worst_family
+    from gaitbench.problems.evaluator import worst_family
+
+    from .results import failed_checks
 
     label = parse_label(band.label)
     options = build_options(label)
@@ -101,14 +104,15 @@ def solve_band(band: Band, stream: TextIO | None = None) -> list[dict]:
         warm = near[0] if near else None
         row = dict(step_length=L, duration=T, band=band.index, success=False,
                    feasible=None, status="error", energy_J=math.nan, max_violation=math.nan,
-                   worst_constraint="", solve_s=math.nan, iterations=math.nan, warm_from="",
-                   message="")
+                   worst_constraint="", failed_checks="", solve_s=math.nan,
+                   iterations=math.nan, warm_from="", message="")
         try:
             problem = Problem(dataclasses.replace(band.base, **changes))
             res = solve(problem, label.method, options, solved.get(warm))
             ev = res.evaluation
+            checks = failed_checks(ev.violations or {}, ev.dyn_consistency) if ev else ""
             row.update(success=bool(res.success), status=res.status,
-                       feasible=feasible(ev.violations or {}, ev.dyn_consistency) if ev else None,
+                       feasible=not checks if ev else None, failed_checks=checks,
                        energy_J=ev.energy_J if ev else math.nan,
                        max_violation=ev.max_violation if ev else math.nan,
                        worst_constraint=worst_family(ev.violations) if ev else "",
@@ -137,9 +141,11 @@ def verdict(success, feasible) -> str:
 
 def cell_line(row: dict) -> str:
     """One status line per cell."""
+    why = f" ({row['failed_checks']})" if row.get("success") and row.get("failed_checks") \
+        else ""
     return (f"L={row['step_length']:.3f} T={row['duration']:.3f} "
             f"{verdict(row['success'], row['feasible']):<10} E={row['energy_J']:.2f} J "
-            f"{row['status']}")
+            f"{row['status']}{why}")
 
 
 def run_sweep(base, lengths, durations, label_text: str, obstacle: float | None,

@@ -94,6 +94,10 @@ def test_sweep_warm_starts_from_neighbours_and_maps_failures(stand_in, tmp_path,
         df.columns)
     assert set(df["scenario"]) == {"table1"} and set(df["method"]) == {"stand-in"}
     assert long["feasible"].isna().all()  # no motion, no verdict
+    # an infeasible cell says which checks its motion failed (the stand-in's guess motion)
+    checks = short["failed_checks"].fillna("")
+    assert ((checks == "") == short["feasible"].astype(bool)).all()
+    assert (checks[~short["feasible"].astype(bool)].str.contains(" > ")).all()
 
 
 def test_a_failed_solve_keeps_its_reason_and_iterations_in_the_sweep_table(
