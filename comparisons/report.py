@@ -141,6 +141,9 @@ def fill_from_logs(df: pd.DataFrame, directory: str | Path) -> pd.DataFrame:
     from .results import failed_checks
 
     df = df.copy()
+    # a feasible row failed no check: its empty cell reads back as NA, with no log needed
+    known_ok = df["feasible"].fillna(False).astype(bool) & df["failed_checks"].isna()
+    df.loc[known_ok, "failed_checks"] = ""
     for i, row in df.iterrows():
         missing = (pd.isna(row["worst_constraint"]) or pd.isna(row["feasible"])
                    or pd.isna(row["failed_checks"]))

@@ -192,6 +192,13 @@ def test_the_feasible_column_is_filled_from_the_log_of_an_older_table(tmp_path, 
     assert filled.loc[0, "worst_constraint"] == "contact_A"
     tol = FEASIBILITY_TOL["contact_A"]
     assert filled.loc[0, "failed_checks"] == f"contact_A 20 > {tol:.3g}"
+    # a feasible row's empty failed_checks reads back as NA: it is filled without its log
+    reads = []
+    monkeypatch.setattr("gaitbench.logs.read", lambda path: reads.append(path) or FakeLog())
+    fine = frame([dict(_row("table1", "B", True, 72.0, 1, 1, 1, 0.0, 0, 70.6),
+                       worst_constraint="", log="b.mcap")])
+    assert fine.loc[0, "feasible"] and pd.isna(fine.loc[0, "failed_checks"])
+    assert fill_from_logs(fine, tmp_path).loc[0, "failed_checks"] == "" and reads == []
 
 
 def test_results_file_mode_follows_the_umask_and_long_messages_are_marked_cut(tmp_path):
