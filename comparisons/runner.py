@@ -77,10 +77,7 @@ def status_line(done: int, total: int, row: dict[str, Any]) -> str:
     word = "ok" if row.get("success") else "FAIL"
     tail = f"  ({row['message']})" if not row.get("success") and row.get("message") else ""
     if row.get("success") and row.get("feasible") is False:
-        checks = row.get("failed_checks")
-        tail = f"  (converged, infeasible: {checks})" if isinstance(checks, str) and checks \
-            else f"  (converged, infeasible: {row.get('worst_constraint') or 'violation'} " \
-                 f"{f('max_violation', '.2g')})"
+        tail = f"  (converged, infeasible: {row.get('failed_checks')})"
     return (f"[{done:>{len(str(total))}}/{total}] {row['scenario']:<20} {row['method']:<24} "
             f"{word:<4} {str(row.get('status'))[:24]:<24} E={f('energy_J', '.2f')} J "
             f"viol={f('max_violation', '.1e')} t={f('total_s', '.1f')} s{tail}")

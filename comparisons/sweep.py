@@ -203,12 +203,12 @@ def _map(df: pd.DataFrame, column: str, title: str, cmap: str, limits=(None, Non
 
 
 def with_provenance(df: pd.DataFrame, scenario: str, label: str,
-                    started: dict[str, str] | None = None) -> pd.DataFrame:
+                    started: dict[str, str]) -> pd.DataFrame:
     """``df`` with the base scenario, the method label (with its overrides) and
-    ``environment.stamp()`` (date, cpu, versions, commit) as columns, so that a sweep.csv
-    names what produced it: ``started``, the stamp taken when the sweep began (a commit
-    made while it runs is not the code it ran), else one taken now."""
-    return df.assign(scenario=scenario, method=label, **(started or stamp()))
+    ``started``, the ``environment.stamp()`` (date, cpu, versions, commit) taken when the
+    sweep began (a commit made while it runs is not the code it ran), as columns, so that
+    a sweep.csv names what produced it."""
+    return df.assign(scenario=scenario, method=label, **started)
 
 
 def sweep_command(args, stream: TextIO) -> int:

@@ -344,8 +344,9 @@ def test_the_progress_line_says_when_a_converged_run_is_infeasible():
 
     row = dict(scenario="table2", method="pmp", success=True, feasible=False,
                status="converged", energy_J=93.5, max_violation=111.2,
-               worst_constraint="contact_B", total_s=0.5)
-    assert status_line(3, 36, row).endswith("(converged, infeasible: contact_B 1.1e+02)")
+               worst_constraint="contact_B", failed_checks="contact_B 111 > 8.55",
+               total_s=0.5)
+    assert status_line(3, 36, row).endswith("(converged, infeasible: contact_B 111 > 8.55)")
     assert "infeasible" not in status_line(3, 36, {**row, "feasible": True})
 
 
