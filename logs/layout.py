@@ -49,8 +49,8 @@ RUN_FIELDS = (
     "iterations", "motion_source", "interpolation", "active_joints", "locked_joints",
     "gaitbench_version", "git_commit", "git_commit_source", "python_version", "casadi_version",
     "ipopt_version",
-    "cvxpy_version", "osqp_version", "clarabel_version", "mcap_version", "cpu", "cpu_count",
-    "platform",
+    "cvxpy_version", "osqp_version", "clarabel_version", "mcap_version", "numpy_version",
+    "scipy_version", "pandas_version", "cpu", "cpu_count", "platform",
     "written_at", "log_note",
 )
 """Keys of the ``run`` record (extra metadata given to ``write_log`` adds more)."""

@@ -42,16 +42,45 @@ def cpu() -> str:
     return platform.processor() or platform.machine()
 
 
+_SUBPACKAGES = ("problems", "methods", "comparisons", "logs")
+"""The checkout's folders that ``pyproject.toml`` installs as ``gaitbench.<name>``."""
+
+
+def _code_files(base: Path) -> dict[Path, bytes]:
+    """{path relative to base: bytes} of the installed kinds of file (sources, scenario
+    files, schemas) under base's subpackage folders, caches left out."""
+    out = {}
+    for sub in _SUBPACKAGES:
+        for ext in ("*.py", "*.toml", "*.json"):
+            for f in (base / sub).rglob(ext):
+                if "__pycache__" not in f.parts:
+                    out[f.relative_to(base)] = f.read_bytes()
+    return out
+
+
+def installed_copy_matches(checkout_root: Path) -> bool:
+    """Whether the gaitbench package this process imports holds the same files as the
+    checkout at checkout_root: every source, scenario and schema file equal, none missing
+    either way."""
+    try:
+        return _code_files(Path(__file__).resolve().parent.parent) == _code_files(checkout_root)
+    except OSError:
+        return False
+
+
+@functools.cache
 def checkout() -> tuple[Path, str] | None:
     """(root, source) of the gaitbench git checkout this process runs: the package's own
     folder (an editable install, source 'package'), else the working directory when it is a
-    gaitbench checkout (``pip install .`` then run from it, source 'working directory': the
-    installed copy is then assumed to be that checkout's); None when neither is."""
+    gaitbench checkout whose files the installed copy holds unchanged (``pip install .``
+    then run from it, source 'working directory'); None when neither is (so a copy
+    installed from another commit than the working directory's is not labelled with it)."""
     for root, source in ((Path(__file__).resolve().parent.parent, "package"),
                          (Path.cwd(), "working directory")):
         pyproject = root / "pyproject.toml"
         try:
-            if pyproject.is_file() and 'name = "gaitbench"' in pyproject.read_text():
+            if (pyproject.is_file() and 'name = "gaitbench"' in pyproject.read_text()
+                    and (source == "package" or installed_copy_matches(root))):
                 return root, source
         except OSError:
             continue
@@ -77,6 +106,17 @@ def git_commit() -> str | None:
     return head.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")
 
 
+def _no_commit_reason() -> str | None:
+    """Why ``git_commit()`` is None when the working directory is a gaitbench checkout."""
+    pyproject = Path.cwd() / "pyproject.toml"
+    try:
+        if pyproject.is_file() and 'name = "gaitbench"' in pyproject.read_text():
+            return "none: the installed copy differs from the working directory's checkout"
+    except OSError:
+        pass
+    return None
+
+
 @functools.cache
 def provenance() -> dict[str, str | int | None]:
     """Versions and machine of this process, for the ``run`` metadata record."""
@@ -85,7 +125,7 @@ def provenance() -> dict[str, str | int | None]:
     return {
         "gaitbench_version": _version("gaitbench"),
         "git_commit": git_commit(),
-        "git_commit_source": checkout()[1] if git_commit() else None,
+        "git_commit_source": checkout()[1] if git_commit() else _no_commit_reason(),
         "python_version": platform.python_version(),
         "casadi_version": _version("casadi"),
         "ipopt_version": ipopt_version(),
@@ -93,6 +133,9 @@ def provenance() -> dict[str, str | int | None]:
         "osqp_version": _version("osqp"),
         "clarabel_version": _version("clarabel"),
         "mcap_version": _version("mcap"),
+        "numpy_version": _version("numpy"),
+        "scipy_version": _version("scipy"),
+        "pandas_version": _version("pandas"),
         "cpu": cpu(),
         "cpu_count": os.cpu_count(),
         "platform": platform.platform(),

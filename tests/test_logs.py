@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import importlib.metadata
 import json
 import math
 import multiprocessing
+import shutil
 from dataclasses import replace
 from pathlib import Path
 
@@ -103,7 +105,8 @@ def test_round_trip_of_the_method_nodes(table1, tmp_path):
         True, "converged", 1, 1.25)
     assert run["motion_source"] == "nodes" and run["energy_J"] is None
     for key in ("gaitbench_version", "git_commit", "casadi_version", "ipopt_version",
-                "cvxpy_version", "osqp_version", "clarabel_version", "cpu", "schema_version"):
+                "cvxpy_version", "osqp_version", "clarabel_version", "numpy_version",
+                "scipy_version", "pandas_version", "cpu", "schema_version"):
         assert key in run
     assert log.metadata["scenario"] == plain(table1.scenario.to_dict())
     source = Path(table1.scenario.source)
@@ -453,3 +456,34 @@ def test_solver_iteration_schema_declares_every_field_the_methods_write(table1, 
         assert len(msgs) == len(history)
         for msg in msgs:
             validator.validate(msg)
+
+
+def test_an_installed_copy_is_labelled_with_a_checkout_only_when_it_holds_its_files(tmp_path):
+    """``pip install .`` then ``git checkout`` of another commit without re-installing: the
+    working directory's HEAD is not the code that runs, so it must not be logged as such
+    (it was, before 2026-12-21). A checkout equal to the installed copy matches; one changed
+    file or one file more does not."""
+    from gaitbench.logs import provenance
+
+    installed = Path(provenance.__file__).resolve().parent.parent
+    root = tmp_path / "checkout"
+    for sub in provenance._SUBPACKAGES:
+        shutil.copytree(installed / sub, root / sub, ignore=shutil.ignore_patterns("__pycache__"))
+    assert provenance.installed_copy_matches(root)
+    changed = root / "problems" / "evaluator.py"
+    changed.write_bytes(changed.read_bytes() + b"\n# another commit\n")
+    assert not provenance.installed_copy_matches(root)
+    changed.write_bytes((installed / "problems" / "evaluator.py").read_bytes())
+    assert provenance.installed_copy_matches(root)
+    (root / "methods" / "newer.py").write_text("x = 1\n")
+    assert not provenance.installed_copy_matches(root)
+
+
+def test_the_run_record_names_the_numerical_packages_that_computed_it(tmp_path):
+    """numpy and scipy compute the evaluator's verdict (DOP853 re-simulation), pandas the
+    tables: their versions are in the log as in the results row."""
+    from gaitbench.logs.provenance import provenance
+
+    run = provenance()
+    for pkg in ("numpy", "scipy", "pandas"):
+        assert run[f"{pkg}_version"] == importlib.metadata.version(pkg)
