@@ -102,7 +102,8 @@ COLUMN_UNITS = {
                      "end_state rad or rad/s, joint_bounds rad, clearance m, torque_box "
                      "fraction of Q_max, contact_A / contact_B N",
     "dyn_consistency": "re-simulated final heel position minus its target (m)",
-    "total_s": "wall time of the run (s)",
+    "total_s": "the method's wall time, setup and solve (s); the evaluator's check after it "
+               "is not included (results.csv's evaluate_s)",
     "status": "the solver's status where it did not converge; where it converged to an "
               "infeasible motion, the checks that motion failed (value > tolerance)",
     "success_pct, feasible_pct": "share of the method's runs (%)",

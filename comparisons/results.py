@@ -53,6 +53,7 @@ COLUMNS: dict[str, str] = {
     "setup_s": "float64",
     "solve_s": "float64",
     "total_s": "float64",
+    "evaluate_s": "float64",
     "iterations": "Int64",
     "log": "string",
     "guess_from": "string",
@@ -83,7 +84,10 @@ Units: energy_J J; mean_speed_kmh km/h; single_support_pct %; cost, cost_penaliz
 adimensional (eqs. 30-32); max_violation in the unit of worst_constraint's family (end_state
 rad or rad/s, joint_bounds rad, clearance m, torque_box fraction of Q_max, contact_A /
 contact_B N); dyn_consistency m; min_N_A, min_N_B N (heel and toe normal force, not the
-mesh size N); peak_torque N m; setup_s, solve_s, total_s s; iterations: the method's own
+mesh size N); peak_torque N m; setup_s, solve_s, total_s, evaluate_s s (total_s: the method's
+wall time, its setup and solve, from its start to its result; evaluate_s: the common
+evaluator's check of that result after it, re-simulation included; neither counts writing
+the log); iterations: the method's own
 (IPOPT, SCP or Newton iterations)."""
 
 CSV_NAME, PARQUET_NAME = "results.csv", "results.parquet"
@@ -146,7 +150,7 @@ def make_row(
         N=opts.get("N", row["N"]),
     )
     st = result.stats or {}
-    for key in ("setup_s", "solve_s", "total_s"):
+    for key in ("setup_s", "solve_s", "total_s", "evaluate_s"):
         row[key] = _num(st.get(key))
     it = st.get("iterations")
     row["iterations"] = int(it) if isinstance(it, int | np.integer | float) and math.isfinite(it) \

@@ -74,7 +74,8 @@ def reproduction_table(df: pd.DataFrame, scenario: str) -> pd.DataFrame:
     (evaluator's verdict), energy_J (J; a failed run's is that of its last iterate),
     dE_pct (relative difference to the paper's energy, %; successful runs only),
     mean_speed_kmh, single_support_pct, max_violation with worst_constraint (its
-    constraint family, whose unit max_violation has), total_s (wall time of the run, s),
+    constraint family, whose unit max_violation has), total_s (the method's wall time,
+    setup and solve, s; the evaluator's check is not included),
     status (the solver's status where it did not succeed; where it converged to a motion
     the evaluator finds infeasible, the checks that motion failed, ``failed_checks``).
     """

@@ -96,7 +96,8 @@ def solve(
         method: registry name.
         options: the method's options dataclass (None: its defaults).
         guess: an earlier result to start from (methods use what they can of it).
-        evaluate: attach the common evaluator's verdict.
+        evaluate: attach the common evaluator's verdict (its wall time goes in
+            ``stats['evaluate_s']``, apart from the method's ``total_s``).
 
     Raises:
         MethodError: unknown method or options of the wrong type.
@@ -128,8 +129,10 @@ def solve(
     if evaluate and result.solution is not None:
         from gaitbench.problems.evaluator import evaluate as judge
 
+        t_eval = time.perf_counter()
         try:
-            result = replace(result, evaluation=judge(problem, result.solution))
+            result = replace(result, evaluation=judge(problem, result.solution),
+                             stats={**result.stats, "evaluate_s": time.perf_counter() - t_eval})
         except Exception as exc:
             result = replace(
                 result,

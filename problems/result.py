@@ -122,7 +122,8 @@ class SolveResult:
     costate: Costate | None = None
     """Costates or multiplier estimates, where the method has them."""
     stats: dict[str, Any] = field(default_factory=dict)
-    """Numbers: iterations, objective, setup_s, solve_s, total_s, inf_pr, inf_du, ..."""
+    """Numbers: iterations, objective, setup_s, solve_s, total_s (the method's wall time),
+    inf_pr, inf_du, ...; evaluate_s (the evaluator's, added by ``methods.solve``)."""
     history: list[dict[str, float]] = field(default_factory=list)
     """One dict per solver iteration (IPOPT: iter, objective, inf_pr, inf_du; shooting and
     SCP: residual, step, ...)."""
