@@ -1,8 +1,10 @@
 """``gaitbench``: run comparison suites and turn their logs into tables and figures.
 
 Every sub-command documents itself (``gaitbench CMD --help``). Exit codes a script can rely
-on: 0 success, 1 some runs failed (``run``) or nothing to report, 2 bad input (unknown
-suite, scenario or method, malformed file; one line on stderr, no traceback), 130 Ctrl-C.
+on: 0 success; 1 some runs failed (``run``), or results without a run that ``features``
+can measure; 2 bad input (unknown suite, scenario or method, malformed file, a directory
+without results for ``report``, ``plot`` or ``features``; one line on stderr, no
+traceback); 130 Ctrl-C.
 """
 
 from __future__ import annotations
@@ -79,7 +81,7 @@ def _add_run(sub) -> None:
         "is missing or damaged; a damaged results.csv is refused, not rewritten.",
         epilog=f"suites:\n{suites}\n\nmethod labels (LABEL or LABEL:key=value,...):\n{labels}"
         "\n\nexamples:\n"
-        "  gaitbench run                 the paper suite: 36 runs, 16-23 min in one process\n"
+        "  gaitbench run                 the paper suite: 36 runs, 7-15 min in one process\n"
         "  gaitbench run smoke --out /tmp/smoke\n"
         "  gaitbench run table1 my_step.toml --methods collocation-hard-hs:N=50,pmp\n"
         "  gaitbench run paper --jobs 2\n"

@@ -41,6 +41,7 @@ from gaitbench.logs.reader import read
 from gaitbench.problems.evaluator import FEASIBILITY_TOL
 from gaitbench.problems.model import full_model
 
+from .errors import UsageError
 from .paths import row_log
 from .results import read_results
 
@@ -225,7 +226,12 @@ def _motion_of_row(directory: Path, row, stream: TextIO | None) -> Motion | None
 
 def features_command(directory: str, fmt: str, out: TextIO, err: TextIO) -> int:
     """``gaitbench features``: the table on ``out`` (Markdown or CSV); exit code 0, or 1
-    when no run of a scenario the paper describes has a log."""
+    when no run of a scenario the paper describes has a log.
+
+    Raises:
+        UsageError: the directory has no results (as ``report`` and ``plot``)."""
+    if read_results(directory).empty:
+        raise UsageError(f"{directory}: no results.csv with results (run 'gaitbench run' first)")
     table = feature_table(directory, err)
     if table.empty:
         print(f"{directory}: no run of a scenario the paper describes has a log", file=err)

@@ -80,6 +80,11 @@ def test_features_of_a_run_are_measured_on_its_log(tmp_path, capsys):
     assert main(["features", str(out)]) == 1
     err = capsys.readouterr().err
     assert "left out" in err and "no run of a scenario" in err
+    empty = tmp_path / "empty"
+    empty.mkdir()  # no results at all: bad input, as for report and plot
+    for cmd in ("features", "report", "plot"):
+        assert main([cmd, str(empty)]) == 2
+        assert "no results.csv with results" in capsys.readouterr().err
 
 
 def test_stance_ankle_impulse_is_the_angular_momentum_balance_about_the_ankle():
