@@ -16,13 +16,16 @@ FORMATS = {
 """Number format per column; other numbers use .4g."""
 
 BEST = {
-    "dE_pct": "absmin", "max_violation": "min", "dyn_consistency": "min", "success_pct": "max",
+    "dE_pct": "absmin", "dyn_consistency": "min", "success_pct": "max",
     "feasible_pct": "max", "energy_ratio": "min", "setup_ratio": "min", "solve_ratio": "min",
     "iterations_ratio": "min",
 }
 """Which value of a column is best (bold in LaTeX). The 'paper' row never competes, nor
-does a row whose run failed (success 'no') or a method with no successful run
-(success_pct 0), except in success_pct and feasible_pct themselves."""
+does a row whose run failed (success 'no'), a row whose motion the evaluator finds
+infeasible (feasible 'no': its low energy may come from a violated constraint), or a method
+with no successful run (success_pct 0), except in success_pct and feasible_pct themselves.
+Values tie when they print the same. max_violation is not ranked: each row's is in the unit
+of its own worst constraint family."""
 
 LATEX_NAMES = {
     "energy_J": "$E$ (J)", "dE_pct": r"$\Delta E$ (\%)", "mean_speed_kmh": r"$\bar v$ (km/h)",
@@ -58,6 +61,8 @@ def best_rows(df: pd.DataFrame) -> dict[str, set]:
     failed = pd.Series(False, index=rows.index)
     if "success" in rows:
         failed |= rows["success"].astype("boolean").fillna(False).eq(False)
+    if "feasible" in rows:
+        failed |= rows["feasible"].astype("boolean").fillna(False).eq(False)
     if "success_pct" in rows:
         failed |= pd.to_numeric(rows["success_pct"], errors="coerce").fillna(0).eq(0)
     for col, rule in BEST.items():
@@ -71,7 +76,8 @@ def best_rows(df: pd.DataFrame) -> dict[str, set]:
         if vals.notna().sum() < 2:
             continue
         target = vals.max() if rule == "max" else vals.min()
-        out[col] = {i for i, v in vals.items() if v == target}
+        shown = cell(float(target), col)
+        out[col] = {i for i, v in vals.items() if pd.notna(v) and cell(float(v), col) == shown}
     return out
 
 

@@ -81,7 +81,8 @@ def build_tables(df: pd.DataFrame, date: str, reference: str | None = None
     tables.append(("methods", "Method comparison: *_ratio columns are shifted geometric "
                    f"means divided by the best method's (best = 1; shifts {shifts}; a failed "
                    "run counts as the suite's largest value); energy_ratio over the "
-                   f"{len(common)} scenario(s) solved by every method that solved any; "
+                   f"{len(common)} scenario(s) that every method with a feasible run solved "
+                   "to a feasible motion; "
                    "max_violation and dyn_consistency are the largest over the method's "
                    "converged runs", method_comparison(df)))
     tables.append(("columns", "Columns and units", columns_table()))

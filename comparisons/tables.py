@@ -121,8 +121,9 @@ def method_comparison(df: pd.DataFrame) -> pd.DataFrame:
 
     success_pct: runs whose solver converged; feasible_pct: successful runs the evaluator
     also finds feasible, as a share of all runs. energy_ratio is the geometric mean over
-    ``common_solved`` (the scenarios solved by every method that solved any), divided by
-    the best method's (NaN for a method that solved none). setup_ratio, solve_ratio and
+    ``common_solved`` (the scenarios every method with a feasible run solved to a feasible
+    motion: a motion that breaks a constraint may cost less), divided by the best method's
+    (NaN for a method with no feasible run). setup_ratio, solve_ratio and
     iterations_ratio are shifted geometric means over every scenario (``SHIFTS``; failures
     at the suite's largest value) divided by the best method's (NaN for a method with no
     successful run). max_violation (mixed units: each run's worst family) and
@@ -153,9 +154,11 @@ def method_comparison(df: pd.DataFrame) -> pd.DataFrame:
 
 
 def common_solved(df: pd.DataFrame) -> pd.DataFrame:
-    """Energies (J) of the scenarios (rows) solved by every method (columns) that solved at
-    least one scenario: a method that fails everywhere does not empty the comparison."""
-    ok = df["success"].fillna(False).astype(bool)
+    """Energies (J) of the scenarios (rows) that every method (columns) with at least one
+    feasible run solved to a feasible motion (converged, and feasible by the evaluator): a
+    method that fails everywhere does not empty the comparison, and an infeasible motion's
+    energy is not compared with a feasible one's."""
+    ok = df["success"].fillna(False).astype(bool) & df["feasible"].fillna(False).astype(bool)
     solved = df[ok].pivot_table(index="scenario", columns="method", values="energy_J",
                                 aggfunc="first")
     methods = [m for m in dict.fromkeys(df["method"]) if m in solved.columns]

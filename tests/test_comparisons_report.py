@@ -12,6 +12,7 @@ import pandas as pd
 import pytest
 
 from gaitbench.comparisons.cli import main
+from gaitbench.comparisons.render import best_rows, cell
 from gaitbench.comparisons.report import build_tables
 from gaitbench.comparisons.results import frame, read_results, write_results
 from gaitbench.comparisons.tables import energy_overview, method_comparison, reproduction_table
@@ -102,9 +103,31 @@ def test_latex_is_booktabs_with_the_best_value_bold(results, tmp_path, capsys):
     text = capsys.readouterr().out
     # environment, energies, feasibility, 2 scenarios, methods, columns
     assert text.count(r"\toprule") == text.count(r"\bottomrule") == 7
-    assert (r"A & 2 & \textbf{100} & \textbf{100} & 1.014 & \textbf{2.0e-07} & "
+    assert (r"A & 2 & \textbf{100} & \textbf{100} & 1.014 & 2.0e-07 & "
             r"\textbf{2.0e-04} & 1.404 & \textbf{1.000} & \textbf{1.000} \\") in text
     assert r"B & yes & yes & 71.0 & \textbf{+0.6}" in text
+
+
+def test_bold_goes_to_feasible_motions_and_ties_as_printed():
+    """An infeasible motion's energy is not the best one (it may be low because a
+    constraint is broken); values that print the same are all best; max_violation, whose
+    unit is each row's own worst family, is not ranked."""
+    t = reproduction_table(frame([
+        _row("table1", "A", True, 70.0, 1, 1, 10, 1e-7, 1e-4, 70.6, feasible=False),
+        _row("table1", "B", True, 65.0, 1, 1, 10, 2e-7, 1e-4, 70.6),  # dE -7.93 %
+        _row("table1", "C", True, 64.99, 1, 1, 10, 3e-7, 1e-4, 70.6),  # -7.95 %
+        _row("table1", "D", True, 50.0, 1, 1, 10, 4e-7, 1e-4, 70.6)]), "table1")
+    best = best_rows(t)
+    assert cell(t.loc["B", "dE_pct"], "dE_pct") == cell(t.loc["C", "dE_pct"], "dE_pct")
+    assert best["dE_pct"] == {"B", "C"}  # A is closer to 70.6 J but infeasible
+    assert "max_violation" not in best
+    m = method_comparison(frame([
+        _row("table1", "A", True, 50.0, 1, 1, 10, 1e-7, 1e-4, 70.6, feasible=False),
+        _row("table2", "A", True, 100.0, 1, 1, 10, 1e-7, 1e-4, 121.5),
+        _row("table1", "B", True, 60.0, 1, 1, 10, 1e-7, 1e-4, 70.6),
+        _row("table2", "B", True, 110.0, 1, 1, 10, 1e-7, 1e-4, 121.5)]))
+    # energies compared on table2 only, where both motions are feasible
+    assert m.loc["A", "energy_ratio"] == 1.0 and m.loc["B", "energy_ratio"] == pytest.approx(1.1)
 
 
 def test_csv_tables_are_the_same_dataframes(results, tmp_path):
