@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 
 FORMATS = {
-    "energy_J": ".1f", "dE_pct": "+.1f", "mean_speed_kmh": ".2f", "single_support_pct": ".0f",
+    "energy_J": ".1f", "dE_pct": "+.1f", "mean_speed_kmh": ".2f", "single_support_pct": ".1f",
     "max_violation": ".1e", "dyn_consistency": ".1e", "success_pct": ".0f",
     "feasible_pct": ".0f", "energy_ratio": ".3f", "setup_ratio": ".3f", "solve_ratio": ".3f",
     "iterations_ratio": ".3f", "runs": "d", "total_s": ".1f", "paper": ".1f",

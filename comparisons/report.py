@@ -98,7 +98,9 @@ COLUMN_UNITS = {
     "mean_speed_kmh": "mean hip speed over the swing (km/h), computed from the motion; "
                       "the scenario's mean speed places q1 at both ends, so it matches "
                       "the paper's by construction (docs/choices.md)",
-    "single_support_pct": "hip travel over the step length (%), by construction too",
+    "single_support_pct": "hip travel over the step length (%), computed from the motion; "
+                          "it is v T / L of the paper's mean speed v, which the paper's P "
+                          "matches to its rounding except in Table I (73.5 against 73)",
     "max_violation": "largest violation on the fine grid, in the unit of worst_constraint: "
                      "end_state rad or rad/s, joint_bounds rad, clearance m, torque_box "
                      "fraction of Q_max, contact_A / contact_B N",

@@ -89,10 +89,10 @@ def test_markdown_report_rows(results, tmp_path, capsys):
     text = capsys.readouterr().out
     assert "| A | 2 | 100 | 100 | 1.014 | 2.0e-07 | 2.0e-04 | 1.404 | 1.000 | 1.000 |" in text
     assert "| B | 2 | 50 | 50 | 1.000 | 5.0e-06 | 3.0e-04 | 1.000 | 1.404 | 2.595 |" in text
-    assert "| A | yes | yes | 72.0 | +2.0 | 4.10 | 70 | 1.0e-07 |" in text
-    assert "| paper |  |  | 70.6 |  | 4.00 | 75 |  |" in text
+    assert "| A | yes | yes | 72.0 | +2.0 | 4.10 | 70.0 | 1.0e-07 |" in text
+    assert "| paper |  |  | 70.6 |  | 4.00 | 75.0 |  |" in text
     # a failed run: no dE against the paper, its status shown
-    assert "| B | no | no | 150.0 |  | 4.10 | 70 | 1.0e+00 |  | 3.0 | failed |" in text
+    assert "| B | no | no | 150.0 |  | 4.10 | 70.0 | 1.0e+00 |  | 3.0 | failed |" in text
     assert "| table2 | yes |  |" in text  # the feasibility table: B failed there
     assert "| cpu | TestCPU x2 |" in text and "| commit | abc1234 |" in text
 
