@@ -31,7 +31,7 @@ import time
 
 import numpy as np
 
-from gaitbench.methods import solve
+from gaitbench.methods import get, solve
 from gaitbench.problems import PAPER_SCENARIOS, paper_problem
 
 from .options import PMPOptions
@@ -51,7 +51,7 @@ def _at(t, source_t, values):
 def hybrid(name: str, jit: bool, repeats: int = 1) -> None:
     """One line of the hybrid comparison for a scenario (PMP solve time: median of
     ``repeats`` solves)."""
-    from gaitbench.methods.collocation import CollocationOptions
+    CollocationOptions = get("collocation").options  # by name: methods don't import methods
 
     problem = paper_problem(name)
     t0 = time.perf_counter()

@@ -157,7 +157,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from gaitbench.methods import solve
+from gaitbench.methods import get, solve
 from gaitbench.problems import paper_problem
 
 from .method import starting_point, subproblem
@@ -233,7 +233,7 @@ def _collocation(problem, N, res, sub, opt) -> dict:
     iteration, bounds not pushed: objective and primal infeasibility there), its own run
     (the bench column), that answer measured on SCP's mesh, and IPOPT on the mesh NLP and
     SCP started from it."""
-    from gaitbench.methods.collocation import CollocationOptions  # the public options
+    CollocationOptions = get("collocation").options  # by name: methods don't import methods
 
     base = {"formulation": "hard", "scheme": "trapezoidal", "N": N}
     at = solve(problem, "collocation", CollocationOptions(
