@@ -95,8 +95,10 @@ CSV_NAME, PARQUET_NAME = "results.csv", "results.parquet"
 
 def run_id(scenario: str, label: str) -> str:
     """Key of a run in a results directory (also the stem of its log file)."""
-    safe = "".join(c if c.isalnum() or c in "-_." else "_" for c in label)
-    return f"{scenario}__{safe}"
+    def safe(text: str) -> str:
+        return "".join(c if c.isalnum() or c in "-_." else "_" for c in text)
+
+    return f"{safe(scenario)}__{safe(label)}"
 
 
 def _num(value: Any) -> float:

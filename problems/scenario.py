@@ -12,6 +12,7 @@ from __future__ import annotations
 import difflib
 import hashlib
 import math
+import re
 import tomllib
 from dataclasses import dataclass, field, fields
 from importlib import resources
@@ -21,6 +22,9 @@ from typing import Any
 from .errors import ScenarioError
 
 SCHEMA = 1
+
+NAME_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,99}")
+"""What a scenario's ``name`` may be: it becomes part of its runs' log file names."""
 JOINTS = 6
 
 DEFAULT_TORQUE_MAX = 150.0
@@ -194,7 +198,8 @@ class _Reader:
         self.used.add(k)
         if v is None:
             if required:
-                raise ScenarioError(f"{self.source}: missing table [{self.key(k)}]")
+                raise ScenarioError(f"{self.source}: missing table [{self.key(k)}]"
+                                    f"{self._unknown_hint(k, table=True)}")
             v = {}
         if not isinstance(v, dict):
             raise ScenarioError(f"{_where(self.source, self.key(k))} must be a table")
@@ -211,7 +216,11 @@ class _Reader:
         v = self.data[k]
         if isinstance(v, bool) or not isinstance(v, int | float):
             raise ScenarioError(f"{_where(self.source, self.key(k))} must be a number, got {v!r}")
-        v = float(v)
+        try:
+            v = float(v)
+        except OverflowError:
+            raise ScenarioError(f"{_where(self.source, self.key(k))} is too large for a "
+                                "number (a float)") from None
         if not math.isfinite(v):
             raise ScenarioError(f"{_where(self.source, self.key(k))} must be finite, got {v}")
         if positive and v <= 0:
@@ -251,11 +260,14 @@ class _Reader:
         sub = _Reader({f"{i}]": x for i, x in enumerate(v)}, self.source, f"{self.key(k)}[")
         return tuple(sub.number(f"{i}]", **kw) for i in range(length))
 
-    def _unknown_hint(self, k: str) -> str:
+    def _unknown_hint(self, k: str, table: bool = False) -> str:
         """' (the file has ...: misspelt?)' when a key of this table is close to the
-        missing required key ``k``."""
+        missing required key (or sub-table, ``table``) ``k``."""
         near = difflib.get_close_matches(k, [str(x) for x in self.data], n=1, cutoff=0.7)
-        return f" (the file has '{self.key(near[0])}': misspelt?)" if near else ""
+        if not near:
+            return ""
+        shown = f"[{self.key(near[0])}]" if table else f"'{self.key(near[0])}'"
+        return f" (the file has {shown}: misspelt?)"
 
     def check_unknown(self, allowed: set[str] | None = None):
         extra = set(self.data) - (allowed if allowed is not None else self.used)
@@ -276,6 +288,11 @@ def parse_scenario(data: dict[str, Any], source: str = "<dict>") -> Scenario:
     if schema != SCHEMA:
         raise ScenarioError(f"{_where(source, 'schema')}: unsupported version {schema:g}")
     name = top.string("name")
+    if not NAME_PATTERN.fullmatch(name):
+        raise ScenarioError(
+            f"{_where(source, 'name')} must be a plain file-name word (letters, digits, '_', "
+            f"'-', '.'; starting with a letter or digit), got {name!r}: it names the run's "
+            "log file")
     title = top.string("title", name)
     notes = top.string("notes", "")
 
@@ -366,7 +383,8 @@ def parse_scenario(data: dict[str, Any], source: str = "<dict>") -> Scenario:
     cl = top.table("clearance")
     pts_raw = cl.data.get("points", ["C", "D", "M"])
     cl.used.add("points")
-    if not isinstance(pts_raw, list) or not pts_raw or not set(pts_raw) <= {"C", "D", "M"}:
+    if (not isinstance(pts_raw, list) or not pts_raw
+            or not all(isinstance(x, str) for x in pts_raw) or not set(pts_raw) <= {"C", "D", "M"}):
         raise ScenarioError(
             f"{_where(source, 'clearance.points')} must be a non-empty list from ['C','D','M']"
         )

@@ -425,3 +425,21 @@ def test_a_suite_with_a_reference_says_how_to_report_against_it(fake, tmp_path, 
     # the reference not run: no --reference to offer
     assert main(["run", "mini", "--methods", "fake:N=5", "--out", str(tmp_path / "s")]) == 0
     assert f"tables: gaitbench report {tmp_path / 's'}\n" in capsys.readouterr().out
+
+
+def test_a_scenario_file_may_not_pass_itself_off_as_a_paper_scenario(tmp_path, capsys):
+    """A copy of table1.toml with another step length but still named 'table1' would be
+    captioned with the paper's Table I and replace the paper run's row: refused, exit 2,
+    before anything runs. An unchanged copy is the paper scenario and is accepted."""
+    text = Path(get_scenario("table1").source).read_text()
+    same = tmp_path / "copy.toml"
+    same.write_text(text)
+    assert [sc.name for _, sc in select([str(same)]).scenarios] == ["table1"]
+    changed = tmp_path / "mine.toml"
+    changed.write_text(text.replace("length_m = 0.51", "length_m = 0.45"))
+    out = tmp_path / "r"
+    assert main(["run", str(changed), "--methods", "collocation-hard-hs:N=20",
+                 "--out", str(out)]) == EXIT_USAGE
+    err = capsys.readouterr().err
+    assert str(changed) in err and "'table1' is a paper scenario's" in err
+    assert not out.exists()
