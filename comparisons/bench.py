@@ -22,9 +22,12 @@ import numpy as np
 import pandas as pd
 
 from .errors import UsageError
-from .paths import output_dir
+from .paths import claim_outputs, output_dir
 from .render import to_markdown
 from .specs import MethodLabel, build_options
+
+OUTPUTS = ("bench.csv", "bench_fit.csv", "bench.png", "bench.pdf")
+"""The files a benchmark writes into its directory."""
 
 
 def parse_list(text: str, conv, what: str) -> list:
@@ -137,6 +140,7 @@ def bench_command(args, stream: TextIO) -> int:
     schemes = parse_list(args.schemes, str, "--schemes")
     problem = Problem(get_scenario(args.scenario))
     out = output_dir(args.out, "--out")
+    claim_outputs(out, OUTPUTS, args.overwrite)
     stamp = provenance(problem.name, args.formulation)  # the commit and time it started at
     df = run_bench(problem, sizes, schemes, args.formulation, stream)
     ok = df[df["success"]]

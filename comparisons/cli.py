@@ -200,6 +200,8 @@ def _add_bench(sub) -> None:
                    help="collocation schemes (default trapezoidal,hermite-simpson)")
     p.add_argument("--formulation", default="hard", help="collocation formulation (hard)")
     p.add_argument("--out", default="runs/bench", help="output directory (runs/bench)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an earlier benchmark's files in --out (refused otherwise)")
     p.set_defaults(func=_cmd_bench)
 
 
@@ -217,7 +219,9 @@ def _add_sweep(sub) -> None:
         "each run warm-started from a solved neighbour: energy heat map and success map "
         "(the paper's open question of how the optimum depends on the end conditions). "
         "With --jobs N the step lengths are cut into N bands solved in parallel; warm "
-        "starts stay inside a band.",
+        "starts stay inside a band. Each finished cell is appended to OUT/sweep.partial.csv "
+        "at once (an interrupted sweep keeps them), which becomes sweep.csv at the end; an "
+        "earlier sweep's files in OUT are not replaced without --overwrite.",
         epilog="examples:\n  gaitbench sweep\n"
         "  gaitbench sweep --lengths 0.4:0.7:7 --durations 0.3:0.45:4 \\\n"
         "                  --method collocation-hard-hs:N=50\n"
@@ -230,6 +234,8 @@ def _add_sweep(sub) -> None:
     p.add_argument("--obstacle", type=float, help="obstacle height (m), default: the scenario's")
     p.add_argument("--method", default="collocation-hard-hs:N=40", help="method label")
     p.add_argument("--out", default="runs/sweep", help="output directory (runs/sweep)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an earlier sweep's files in --out (refused otherwise)")
     p.add_argument("--jobs", type=int, default=1,
                    help="bands of step lengths solved in parallel (default 1: one serpentine)")
     p.add_argument("--executor", choices=["local", "dask"], default="local",

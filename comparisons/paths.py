@@ -39,6 +39,23 @@ def output_dir(path: str | Path, what: str, create: bool = True) -> Path:
     return path
 
 
+def claim_outputs(directory: Path, names: tuple[str, ...], overwrite: bool) -> None:
+    """Make room in ``directory`` for a command's output files ``names``: when an earlier
+    run left any of them, refuse (so that a finished sweep or benchmark is not replaced
+    unasked), or with ``overwrite`` delete them all first (so that no earlier file is left
+    beside the new ones to be taken for theirs).
+
+    Raises:
+        UsageError: one of them exists and ``overwrite`` is False.
+    """
+    found = [directory / n for n in names if (directory / n).exists()]
+    if found and not overwrite:
+        raise UsageError(f"{found[0]} exists (an earlier run's output): choose another --out, "
+                         "or pass --overwrite to replace it")
+    for path in found:
+        path.unlink()
+
+
 def note_other_files(target: Path, written, stream, suffixes=(".csv", ".png", ".pdf")) -> None:
     """Say on ``stream`` which files of ``target`` with these suffixes this command did not
     write (left from an earlier run into the same directory): they are kept, not deleted,

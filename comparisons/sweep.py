@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TextIO
 
@@ -26,8 +27,15 @@ from .environment import stamp
 from .errors import UsageError
 from .executors import check
 from .executors import stream as run_stream
-from .paths import output_dir
+from .paths import claim_outputs, output_dir
 from .specs import build_options, parse_label
+
+MAX_COUNT = 1000
+"""Most values on one axis of a sweep (a million cells in all; one cell is ~1 s)."""
+
+OUTPUTS = ("sweep.csv", "sweep.partial.csv", "sweep_energy.png", "sweep_energy.pdf",
+           "sweep_success.png", "sweep_success.pdf")
+"""The files a sweep writes into its directory (the partial file while it runs)."""
 
 
 def parse_range(text: str, what: str) -> np.ndarray:
@@ -42,6 +50,9 @@ def parse_range(text: str, what: str) -> np.ndarray:
         return np.array(parts)
     if len(parts) != 3 or parts[2] < 1 or parts[2] != int(parts[2]):
         raise UsageError(f"{what}: {text!r} is not START:STOP:COUNT with COUNT >= 1")
+    if parts[2] > MAX_COUNT:
+        raise UsageError(f"{what}: {text!r}: COUNT {parts[2]:g} is more than {MAX_COUNT} "
+                         "values on one axis")
     return np.linspace(parts[0], parts[1], int(parts[2]))
 
 
@@ -76,14 +87,16 @@ def bands(base: Scenario, lengths, durations, label: str, obstacle: float | None
                  obstacle, k) for k, g in enumerate(groups)]
 
 
-def solve_band(band: Band, stream: TextIO | None = None) -> list[dict]:
+def solve_band(band: Band, stream: TextIO | None = None,
+               on_row: Callable[[dict], None] | None = None) -> list[dict]:
     """One row per cell of the band: step_length, duration, band, success (the solver's
     test), feasible (the evaluator's, ``problems.evaluator.FEASIBILITY_TOL``), status,
     energy_J (J), max_violation (unit of worst_constraint's family), worst_constraint,
     failed_checks (``results.failed_checks``: what made a motion infeasible), solve_s (s),
     iterations (the solver's, every attempt of the cell), warm_from, and
     message: why the cell failed (the solver's reason, or the error that left it without
-    a problem, e.g. an unreachable step)."""
+    a problem, e.g. an unreachable step). ``on_row`` is called with each row as its cell
+    is done."""
     from gaitbench.methods import solve
     from gaitbench.problems import Problem
     from gaitbench.problems.evaluator import worst_family
@@ -128,6 +141,8 @@ def solve_band(band: Band, stream: TextIO | None = None) -> list[dict]:
         rows.append(row)
         if stream is not None:
             print(cell_line(row), file=stream, flush=True)
+        if on_row is not None:
+            on_row(row)
     return rows
 
 
@@ -150,25 +165,30 @@ def cell_line(row: dict) -> str:
 
 def run_sweep(base, lengths, durations, label_text: str, obstacle: float | None,
               stream: TextIO, *, workers: int = 1, executor: str = "local",
-              scheduler: str | None = None) -> pd.DataFrame:
+              scheduler: str | None = None,
+              on_row: Callable[[dict], None] | None = None) -> pd.DataFrame:
     """The sweep's rows (see ``solve_band``), in grid order (length, then duration).
 
     Args:
         workers: bands solved in parallel (local processes or local Dask workers).
         executor: 'local' or 'dask'.
         scheduler: address of a running Dask scheduler (None: a local cluster).
+        on_row: called with each row once it is back in this process (each cell with one
+            local job, each band's cells together otherwise).
     """
     check(workers, executor, scheduler)
     tasks = bands(base, lengths, durations, label_text, obstacle, workers)
     parse_label(label_text)  # a bad label stops here, not in every worker
     if workers == 1 and executor == "local":
-        rows = [r for band in tasks for r in solve_band(band, stream)]
+        rows = [r for band in tasks for r in solve_band(band, stream, on_row)]
     else:
         rows = []
         for band_rows in run_stream(solve_band, tasks, workers=workers, executor=executor,
                                     scheduler=scheduler):
             for r in band_rows:
                 print(cell_line(r), file=stream, flush=True)
+                if on_row is not None:
+                    on_row(r)
             rows += band_rows
     df = pd.DataFrame(rows)
     return df.sort_values(["step_length", "duration"], kind="stable").reset_index(drop=True)
@@ -225,11 +245,27 @@ def sweep_command(args, stream: TextIO) -> int:
     if args.obstacle is not None and not (math.isfinite(args.obstacle) and args.obstacle >= 0):
         raise UsageError(f"--obstacle {args.obstacle}: need a finite height >= 0 (m)")
     out = output_dir(args.out, "--out")
+    claim_outputs(out, OUTPUTS, args.overwrite)
     started = stamp()
-    df = run_sweep(base, lengths, durations, args.method, args.obstacle, stream,
-                   workers=args.jobs, executor=args.executor, scheduler=args.scheduler)
+    partial = out / "sweep.partial.csv"
+
+    def keep(row: dict) -> None:  # each finished cell on disk at once: Ctrl-C keeps it
+        with_provenance(pd.DataFrame([row]), base.name, args.method, started).to_csv(
+            partial, mode="a", header=not partial.exists(), index=False)
+
+    try:
+        df = run_sweep(base, lengths, durations, args.method, args.obstacle, stream,
+                       workers=args.jobs, executor=args.executor, scheduler=args.scheduler,
+                       on_row=keep)
+    except KeyboardInterrupt:
+        if partial.exists():
+            print(f"interrupted: the finished cells are in {partial}", file=stream)
+        raise
     df = with_provenance(df, base.name, args.method, started)
-    df.to_csv(out / "sweep.csv", index=False)
+    tmp = out / ".sweep.csv.tmp"
+    df.to_csv(tmp, index=False)
+    tmp.replace(out / "sweep.csv")
+    partial.unlink(missing_ok=True)
     energy = df.assign(energy_J=df["energy_J"].where(df["success"]))
     save(_map(energy, "energy_J", f"{base.name}, {args.method}: energy E (J), converged "
               "cells", "viridis"), out / "sweep_energy")

@@ -214,3 +214,52 @@ def test_bench_and_sweep_tables_name_the_commit_they_started_at(stand_in, monkey
                  str(tmp_path / "b")]) == 0
     for name in ("bench.csv", "bench_fit.csv"):
         assert set(pd.read_csv(tmp_path / "b" / name)["commit"]) == {"started after 0 solves"}
+
+
+def test_an_earlier_sweep_or_benchmark_is_not_replaced_unasked(stand_in, tmp_path, capsys):
+    """A second sweep into the same directory used to replace the first's sweep.csv
+    without a word, and could leave the first's figures beside the new table."""
+    out = tmp_path / "s"
+    assert _sweep(out) == 0
+    first = (out / "sweep.csv").read_bytes()
+    capsys.readouterr()
+    assert _sweep(out) == 2
+    err = capsys.readouterr().err
+    assert "sweep.csv exists" in err and "--overwrite" in err
+    assert (out / "sweep.csv").read_bytes() == first
+    (out / "sweep_success.pdf").write_bytes(b"an earlier figure")
+    assert _sweep(out, "--overwrite") == 0
+    assert (out / "sweep_success.pdf").read_bytes() != b"an earlier figure"
+    bench = ["bench", "--sizes", "10,20", "--schemes", "trapezoidal", "--out", str(tmp_path / "b")]
+    assert main(bench) == 0
+    assert main(bench) == 2
+    assert main([*bench, "--overwrite"]) == 0
+
+
+def test_an_interrupted_sweep_keeps_its_finished_cells(stand_in, tmp_path, monkeypatch):
+    """Ctrl-C during the third cell: the two finished cells are in sweep.partial.csv, with
+    the columns that say what produced them; no sweep.csv claims to be the whole grid."""
+    calls = []
+
+    def interrupting(problem, options, guess):
+        calls.append(problem.name)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        return _run(problem, options, guess)
+
+    monkeypatch.setitem(registry._REGISTRY, "collocation",
+                        registry.MethodSpec("collocation", StandInOptions, interrupting))
+    out = tmp_path / "s"
+    assert _sweep(out) == 130
+    kept = pd.read_csv(out / "sweep.partial.csv", keep_default_na=False)
+    assert len(kept) == 2 and kept["success"].all()
+    assert {"scenario", "method", "date", "commit"} <= set(kept.columns)
+    assert not (out / "sweep.csv").exists()
+
+
+def test_a_sweep_axis_has_at_most_max_count_values(capsys):
+    """--lengths 0.45:0.45:1e9 once allocated until the machine ran out of memory."""
+    from gaitbench.comparisons.sweep import MAX_COUNT
+
+    assert main(["sweep", "--lengths", "0.45:0.45:1e9"]) == 2
+    assert f"more than {MAX_COUNT}" in capsys.readouterr().err
