@@ -51,6 +51,13 @@ def _labels(methods: str | None, defaults: tuple[str, ...], err: TextIO) -> list
         out.append(lab)
     if not out:
         raise UsageError("no method to run")
+    keys: dict[str, str] = {}
+    for lab in out:  # run ids clean a label's punctuation: two labels must not meet there
+        key = run_id("", lab.label)
+        if key in keys and keys[key] != lab.label:
+            raise UsageError(f"method labels {keys[key]!r} and {lab.label!r} would share one "
+                             "results row and log; write the overrides the same way")
+        keys[key] = lab.label
     return _with_guesses(out, err)
 
 

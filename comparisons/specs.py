@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import enum
 import math
+import types
 import typing
 from dataclasses import dataclass, field
 from typing import Any
@@ -150,6 +151,41 @@ def split_labels(text: str) -> list[MethodLabel]:
     return [parse_label(i) for i in items]
 
 
+def _conforms(val: Any, typ: Any) -> bool:
+    """Whether an override value (bool, int, float or str, as ``_value`` reads it) is of
+    the option's annotated type; types it cannot judge pass (the options check them)."""
+    origin = typing.get_origin(typ)
+    if origin is typing.Literal:
+        return any(val == a and type(val) is type(a) for a in typing.get_args(typ))
+    if origin in (typing.Union, types.UnionType):
+        return any(_conforms(val, a) for a in typing.get_args(typ))
+    if typ is type(None):
+        return val is None
+    if typ is bool:
+        return isinstance(val, bool)
+    if typ is int:
+        return isinstance(val, int) and not isinstance(val, bool)
+    if typ is float:
+        return isinstance(val, int | float) and not isinstance(val, bool)
+    if typ is str:
+        return isinstance(val, str)
+    if isinstance(typ, type) and origin is None:
+        return isinstance(val, typ)
+    return True
+
+
+def _describe(typ: Any) -> str:
+    """An option's type as a user writes it: 'true or false', 'an integer', ..."""
+    words = {bool: "true or false", int: "an integer", float: "a number", str: "a word",
+             type(None): "none"}
+    origin = typing.get_origin(typ)
+    if origin is typing.Literal:
+        return "one of " + ", ".join(repr(a) for a in typing.get_args(typ))
+    if origin in (typing.Union, types.UnionType):
+        return " or ".join(_describe(a) for a in typing.get_args(typ))
+    return words.get(typ, getattr(typ, "__name__", str(typ)))
+
+
 def build_options(spec: MethodLabel):
     """The options dataclass of ``spec``'s method, with string choices coerced to Enums.
 
@@ -186,8 +222,17 @@ def build_options(spec: MethodLabel):
                     f"method label {spec.label!r}: {key}={val!r}; valid: "
                     f"{[m.value for m in typ]}"
                 ) from None
+        if typ is not None:
+            if isinstance(val, str) and val.lower() == "none" and _conforms(None, typ):
+                val = None
+            if not _conforms(val, typ):
+                raise MethodError(
+                    f"method label {spec.label!r}: {key}={val!r}; {cls.__name__}.{key} takes "
+                    f"{_describe(typ)}")
+            if typ is float and isinstance(val, int):
+                val = float(val)
         kwargs[key] = val
     try:
         return cls(**kwargs)
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError, MethodError) as exc:
         raise MethodError(f"method label {spec.label!r}: {exc}") from None

@@ -325,6 +325,18 @@ def test_dask_local_cluster_on_loopback_gives_the_same_rows(fake, tmp_path):
      "option ipopt takes a dict (CollocationOptions.ipopt), which a label override cannot"),
     (["sweep", "--lengths", "nan:0.5:2"], "--lengths: 'nan:0.5:2' has a value that is not"),
     (["sweep", "--obstacle", "inf"], "--obstacle inf: need a finite height >= 0"),
+    # an option of the wrong type stops before any run, not inside the solver
+    (["run", "table1", "--methods", "pmp-continuation:tol=abc"],
+     "tol='abc'; PMPOptions.tol takes a number"),
+    (["run", "table1", "--methods", "scp:N=5.5"], "N=5.5; SCPOptions.N takes an integer"),
+    (["run", "table1", "--methods", "collocation-hard-hs:warm_start=no"],
+     "CollocationOptions.warm_start takes true or false"),  # 'no' was kept, a true string
+    (["run", "table1", "--methods", "pmp:jit=maybe"], "PMPOptions.jit takes true or false or"),
+    (["run", "table1", "--methods", "pmp:max_iter=-1"], "'pmp:max_iter=-1': PMPOptions.max_iter"),
+    (["run", "table1", "--methods", "pmp-continuation:continuation_ds=-1"],
+     "PMPOptions.continuation_ds must be > 0"),  # once unchecked when nodes was None
+    # two spellings of one override: one row and one log would hold the later run only
+    (["run", "table1", "--methods", "fake:N=7,N=7 fake:N=7;N=7"], "would share one results"),
 ])
 def test_bad_input_is_one_line_and_exit_2(fake, argv, expected, capsys):
     assert main(argv) == EXIT_USAGE

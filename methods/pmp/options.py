@@ -233,16 +233,18 @@ class PMPOptions:
         if self.embedding_eps < 0 or self.embedding_max_steps < 1:
             raise MethodError("PMPOptions: need embedding_eps >= 0 and embedding_max_steps >= 1, "
                               f"got {self.embedding_eps!r}, {self.embedding_max_steps!r}")
-        if self.nodes is None or self.steps is None:
-            return
-        if self.nodes < 1 or self.steps < self.nodes:
-            raise MethodError(
-                f"PMPOptions: need 1 <= nodes <= steps, got nodes={self.nodes}, steps={self.steps}"
-            )
-        if self.steps % self.nodes:
-            raise MethodError(
-                f"PMPOptions.steps ({self.steps}) must be a multiple of nodes ({self.nodes})"
-            )
+        for name in ("nodes", "steps"):  # None: the scenario's default
+            if getattr(self, name) is not None and getattr(self, name) < 1:
+                raise MethodError(
+                    f"PMPOptions.{name} must be None or >= 1, got {getattr(self, name)}")
+        if self.nodes is not None and self.steps is not None:
+            if self.steps < self.nodes:
+                raise MethodError(f"PMPOptions: need nodes <= steps, got nodes={self.nodes}, "
+                                  f"steps={self.steps}")
+            if self.steps % self.nodes:
+                raise MethodError(
+                    f"PMPOptions.steps ({self.steps}) must be a multiple of nodes ({self.nodes})"
+                )
         if not self.smoothing or any(e < 0 for e in self.smoothing):
             raise MethodError(
                 f"PMPOptions.smoothing must be a non-empty schedule of eps >= 0, "
