@@ -207,7 +207,8 @@ def feature_table(directory: str | Path, stream: TextIO | None = None) -> pd.Dat
             measured, holds = f.measure(m)
             rows.append({"scenario": f.scenario, "where": f.where, "says": f.says,
                          "method": r["method"], "success": bool(r["success"]),
-                         "feasible": bool(r["feasible"]), "measured": measured,
+                         "feasible": None if pd.isna(r["feasible"]) else bool(r["feasible"]),
+                         "measured": measured,
                          "holds": holds})
     return pd.DataFrame(rows)
 

@@ -92,6 +92,10 @@ the log); iterations: the method's own
 
 CSV_NAME, PARQUET_NAME = "results.csv", "results.parquet"
 
+REQUIRED = ("run_id", "scenario", "method", "status", "success")
+"""Columns every results table has had, each filled on every row (the others may be
+missing from a table written before they existed, or empty where they do not apply)."""
+
 
 def run_id(scenario: str, label: str) -> str:
     """Key of a run in a results directory (also the stem of its log file)."""
@@ -224,7 +228,8 @@ def read_results(directory: str | Path) -> pd.DataFrame:
     Raises:
         FileNotFoundError: ``directory`` does not exist.
         ResultsFileError: the file is empty, not UTF-8 text, lacks run_id, has a row cut
-            short or a value of the wrong type (named by file, row and column).
+            short or a value of the wrong type (named by file, row and column), lacks a
+            ``REQUIRED`` column or a value in one, or holds a run_id twice.
     """
     directory = Path(directory)
     if not directory.is_dir():
@@ -232,6 +237,8 @@ def read_results(directory: str | Path) -> pd.DataFrame:
     path = directory / CSV_NAME
     if not path.exists():
         return frame([])
+    if not path.is_file():
+        raise ResultsFileError(f"{path}: not a file")
     try:
         text = path.read_text(encoding="utf-8")
     except UnicodeDecodeError as exc:
@@ -259,6 +266,19 @@ def read_results(directory: str | Path) -> pd.DataFrame:
             raise ResultsFileError(
                 f"{path}: row {raw['run_id'].iloc[i]!s}: column {col} = {raw[col].iloc[i]!r} "
                 f"is not a {dtype} value")
+    missing = [c for c in REQUIRED if c not in raw]
+    if missing:
+        raise ResultsFileError(f"{path}: no {', '.join(missing)} column(s); every results "
+                               "table has them")
+    for col in REQUIRED:
+        empty = df[col].isna()
+        if empty.any():
+            i = int(np.flatnonzero(empty.to_numpy())[0])
+            raise ResultsFileError(f"{path}: line {i + 2}: column {col} is empty")
+    dup = df["run_id"].duplicated()
+    if dup.any():
+        raise ResultsFileError(f"{path}: run_id {df['run_id'][dup].iloc[0]!s} is on two rows; "
+                               "remove one")
     return df
 
 

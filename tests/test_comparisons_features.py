@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from gaitbench.comparisons import features as ft
@@ -71,6 +72,12 @@ def test_features_of_a_run_are_measured_on_its_log(tmp_path, capsys):
     capsys.readouterr()
     assert main(["features", str(out)]) == 0
     assert "**table1**, 5.1.1, Fig. 7" in capsys.readouterr().out
+    csv = out / "results.csv"  # a table from before the feasible column: no verdict, no crash
+    kept = csv.read_text()
+    pd.read_csv(csv, dtype=str, keep_default_na=False).drop(columns=["feasible"]).to_csv(
+        csv, index=False)
+    assert ft.feature_table(out)["feasible"].isna().all()
+    csv.write_text(kept)
 
     log = next((out / "logs").glob("*.mcap"))
     log.write_bytes(log.read_bytes()[:2000])  # a truncated log: named, exit 2, no traceback

@@ -7,6 +7,7 @@ tests check the suite machinery, not any solver.
 
 from __future__ import annotations
 
+import io
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -231,10 +232,35 @@ def _bad_success(text: str) -> str:
     return text.replace(",True,", ",maybe,", 1)
 
 
+def _without_column(name: str):
+    def drop(text: str) -> str:
+        frame_ = pd.read_csv(io.StringIO(text), dtype=str, keep_default_na=False)
+        return frame_.drop(columns=[name]).to_csv(index=False)
+    return drop
+
+
+def _empty_method(text: str) -> str:
+    frame_ = pd.read_csv(io.StringIO(text), dtype=str, keep_default_na=False)
+    frame_.loc[1, "method"] = ""
+    return frame_.to_csv(index=False)
+
+
+def _twice(text: str) -> str:
+    lines = text.rstrip("\n").split("\n")
+    return "\n".join([*lines, lines[-1]]) + "\n"
+
+
 @pytest.mark.parametrize(("damage", "expected"), [
     (_cut_last_row, r"line 3 has \d+ fields, the header \d+"),
     (_bad_success, r"row table1__fake: column success = 'maybe' is not a boolean"),
     (lambda text: "", "empty file"),
+    # these passed the check and then crashed report/plot/features with a traceback, or
+    # made run count a converged run as failed (success)
+    (_without_column("method"), "no method column"),
+    (_without_column("scenario"), "no scenario column"),
+    (_without_column("success"), "no success column"),
+    (_empty_method, "line 3: column method is empty"),
+    (_twice, "run_id table2__fake is on two rows"),
 ])
 def test_a_damaged_results_table_is_refused_and_left_as_it_is(fake, tmp_path, capsys, damage,
                                                               expected):
