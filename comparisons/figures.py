@@ -295,7 +295,7 @@ def plot_command(directory: str, out: str | None, stream: TextIO) -> int:
     if df.empty:
         raise UsageError(f"{directory}: no results.csv with results (run 'gaitbench run' first)")
     df = canonical_order(df)
-    target = output_dir(out, "--out") if out else d / "figures"
+    target = output_dir(out, "--out") if out else output_dir(d / "figures", "figure directory")
     written: list[Path] = []
     for scenario, rows in df.groupby("scenario", sort=False):
         try:

@@ -171,6 +171,18 @@ def fill_from_logs(df: pd.DataFrame, directory: str | Path) -> pd.DataFrame:
     return df
 
 
+def runs_date(df: pd.DataFrame, path: Path) -> str:
+    """When the runs of ``df`` finished (UTC, from its finished_utc column: one time, or
+    the first and last), else when ``path`` was last written (a table from before that
+    column; a copy of the directory has a new one, so it says which it is)."""
+    done = df["finished_utc"].dropna() if "finished_utc" in df else pd.Series([], dtype=str)
+    if len(done):
+        first, last = str(done.min()), str(done.max())
+        return f"{first} UTC" if first == last else f"{first} to {last} UTC (runs finished)"
+    mtime = dt.datetime.fromtimestamp(path.stat().st_mtime, dt.UTC)
+    return f"{mtime:%Y-%m-%d %H:%M} UTC ({CSV_NAME} last written; no run times in it)"
+
+
 def report_command(directory: str, fmt: str, output: str | None, out: TextIO,
                    reference: str | None = None) -> int:
     """The ``gaitbench report`` command (``reference``: the method label of the cost-gap
@@ -183,8 +195,7 @@ def report_command(directory: str, fmt: str, output: str | None, out: TextIO,
     df = read_results(directory)
     if df.empty:
         raise UsageError(f"{directory}: no {CSV_NAME} with results (run 'gaitbench run' first)")
-    path = Path(directory) / CSV_NAME
-    date = dt.datetime.fromtimestamp(path.stat().st_mtime).strftime("%Y-%m-%d %H:%M")
+    date = runs_date(df, Path(directory) / CSV_NAME)
     tables = build_tables(fill_from_logs(df, directory), date, reference)
     if fmt == "csv":
         if output:
@@ -199,9 +210,15 @@ def report_command(directory: str, fmt: str, output: str | None, out: TextIO,
                 print(f"# {key}", file=out)
                 print(table.to_csv(), file=out)
         return 0
+    if output and Path(output).is_dir():
+        raise UsageError(f"--output {output}: is a directory; {fmt} goes to one file "
+                         "(a directory is for --format csv)")
     text = render(tables, fmt)
     if output:
-        Path(output).write_text(text)
+        try:
+            Path(output).write_text(text)
+        except OSError as exc:
+            raise UsageError(f"--output {output}: cannot write ({exc.strerror})") from None
         print(f"wrote {output}", file=out)
     else:
         print(text, file=out)

@@ -9,6 +9,7 @@ run's ``SolveResult``; the ``log`` column names the MCAP log that holds it.
 from __future__ import annotations
 
 import csv
+import datetime as dt
 import io
 import math
 import os
@@ -62,6 +63,7 @@ COLUMNS: dict[str, str] = {
     "versions": "string",
     "commit": "string",
     "code_digest": "string",
+    "finished_utc": "string",
 }
 """Column -> pandas dtype. scenario_hash is ``Scenario.digest()`` of the scenario run (empty
 when it could not be read); method is the suite label, solver the registry name;
@@ -78,7 +80,8 @@ is the evaluator's verdict on the motion (every constraint family within
 ``DYNAMICS_TOL``, 1 mm; empty without an evaluation),
 separate from success (the solver's own convergence test); code_digest is
 ``comparisons.code_digest.label_digest`` of the code and package versions that computed the
-row (a rerun does a run again when it differs).
+row (a rerun does a run again when it differs); finished_utc is when the row was made, the
+run just done (UTC, YYYY-MM-DD HH:MM; empty in a table written before 2026-12-21).
 
 Units: energy_J J; mean_speed_kmh km/h; single_support_pct %; cost, cost_penalized
 adimensional (eqs. 30-32); max_violation in the unit of worst_constraint's family (end_state
@@ -136,6 +139,7 @@ def make_row(
         env: ``environment()``.
     """
     row: dict[str, Any] = {c: None for c in COLUMNS}
+    row["finished_utc"] = dt.datetime.now(dt.UTC).strftime("%Y-%m-%d %H:%M")
     row.update(
         run_id=run_id(scenario, label.label), scenario=scenario, method=label.label,
         solver=label.method, formulation=label.formulation, scheme=label.scheme,

@@ -289,3 +289,26 @@ def test_tables_do_not_depend_on_the_order_the_runs_finished_in(results):
     order = canonical_order(frame(rows))
     assert list(order["scenario"]) == ["table1"] * 5 + ["table2"]
     assert list(order["method"])[:5] == ["collocation-paper", "pmp", "pmp:N=5", "scp", "zz"]
+
+
+def test_the_report_dates_the_runs_not_the_file(results, tmp_path, capsys):
+    """The date was the results.csv modification time, which a copy of the directory
+    changes: it is now when the runs finished (UTC), from their rows."""
+    write_results(tmp_path, results.assign(finished_utc=["2026-12-21 18:03", "2026-12-21 18:05",
+                                                         "2026-12-21 18:04", "2026-12-21 18:03"]))
+    assert main(["report", str(tmp_path)]) == 0
+    assert "| date | 2026-12-21 18:03 to 2026-12-21 18:05 UTC (runs finished) |" in (
+        capsys.readouterr().out)
+    write_results(tmp_path, results)  # a table from before the column: says what it shows
+    assert main(["report", str(tmp_path)]) == 0
+    assert "UTC (results.csv last written; no run times in it) |" in capsys.readouterr().out
+
+
+def test_report_output_that_is_a_directory_is_refused(results, tmp_path, capsys):
+    write_results(tmp_path, results)
+    (tmp_path / "adir").mkdir()
+    assert main(["report", str(tmp_path), "--output", str(tmp_path / "adir")]) == 2
+    assert "is a directory" in capsys.readouterr().err
+    (tmp_path / "figures").write_text("not a directory")
+    assert main(["plot", str(tmp_path)]) == 2
+    assert "exists and is not a directory" in capsys.readouterr().err

@@ -83,7 +83,7 @@ def _unreachable(tmp_path: Path) -> Path:
 
 def _stable(df: pd.DataFrame) -> pd.DataFrame:
     """Rows without the columns that depend on timing or the directory."""
-    return (df.drop(columns=["log", "total_s", "evaluate_s", "setup_s", "solve_s"])
+    return (df.drop(columns=["log", "total_s", "evaluate_s", "setup_s", "solve_s", "finished_utc"])
             .sort_values("run_id")
             .reset_index(drop=True))
 
@@ -100,6 +100,7 @@ def test_each_run_is_a_row_and_a_failure_is_a_row(fake, tmp_path, capsys):
     assert ok["success"] and ok["status"] == "converged" and ok["iterations"] == 3
     # total_s is the method's own time; the evaluator's check after it is timed apart
     assert ok["total_s"] == 1.5 and 0 < ok["evaluate_s"] < 60
+    assert re.fullmatch(r"20\d\d-\d\d-\d\d \d\d:\d\d", ok["finished_utc"])  # the report's date
     assert read(out / ok["log"]).metadata["stats"]["evaluate_s"] == ok["evaluate_s"]
     assert ok["paper_energy_J"] == get_scenario("table1").paper.energy_J
     assert np.isfinite(ok["energy_J"]) and ok["energy_J"] > 0
