@@ -56,7 +56,11 @@ def _dask(fn: Callable, items: Sequence, scheduler: str | None, workers: int) ->
                          "'gaitbench[dask]'") from None
     cluster = None
     if scheduler:
-        client = Client(scheduler, timeout="20s")
+        try:
+            client = Client(scheduler, timeout="20s")
+        except (OSError, ValueError, TimeoutError) as exc:  # a bad address, nobody listening
+            raise UsageError(f"--scheduler {scheduler}: cannot connect to a Dask scheduler "
+                             f"({type(exc).__name__}: {str(exc).splitlines()[0]})") from None
     else:
         cluster = LocalCluster(n_workers=max(workers, 1), threads_per_worker=1,
                                host="127.0.0.1", dashboard_address=None)
