@@ -281,8 +281,8 @@ def run_inspect(files: list[str], export_csv: str | None = None, plot: bool = Fa
         out: where summaries go; err: where problems go (default stderr).
 
     Returns:
-        0 if every file was read, 1 if any was not (each failure is reported, the other files
-        are still summarised).
+        0 if every file was read, 2 (bad input, as every ``gaitbench`` command) if any was
+        not: each failure is reported and the other files are still summarised.
     """
     err = err if err is not None else sys.stderr
     if export_csv is not None and Path(export_csv).exists() and not Path(export_csv).is_dir():
@@ -294,7 +294,7 @@ def run_inspect(files: list[str], export_csv: str | None = None, plot: bool = Fa
             log = read(name)
         except LogError as exc:
             print(f"error: {exc}", file=err)
-            status = 1
+            status = 2
             continue
         if i:
             print(file=out)

@@ -118,12 +118,20 @@ def read(path: str | Path) -> RunLog:
                   schemas=schemas)
 
 
+FOOTER_BYTES = 1 + 8 + 8 + 8 + 4
+"""An MCAP footer record: opcode, length, summary start, summary offset start, CRC."""
+
+
 def _open(path: Path, stream):
     """(reader, metadata) of an open log after the checks that need no message: both
     magics, the summary section, the ``run`` record and its schema version."""
     head = stream.read(len(MAGIC))
     if head != MAGIC:
         raise LogError(f"{path}: not an MCAP file (it does not start with the MCAP magic)")
+    size = stream.seek(0, 2)
+    if size < 2 * len(MAGIC) + FOOTER_BYTES:
+        raise LogError(f"{path}: truncated MCAP file ({size} bytes: too short to hold a "
+                       "footer; the writer did not finish)")
     stream.seek(-len(MAGIC), 2)
     if stream.read(len(MAGIC)) != MAGIC:
         raise LogError(f"{path}: truncated MCAP file (no closing magic: the writer did "
