@@ -163,6 +163,22 @@ def cell_line(row: dict) -> str:
             f"{row['status']}{why}")
 
 
+def check_label(label_text: str) -> None:
+    """Refuse a method label a sweep cannot run: unknown, bad overrides, or one that starts
+    from another label's result (a sweep runs one method per cell).
+
+    Raises:
+        MethodError, UsageError: naming the label.
+    """
+    label = parse_label(label_text)
+    build_options(label)
+    if label.guess_from:
+        raise UsageError(
+            f"--method {label_text}: it starts from the result of {label.guess_from!r}, which "
+            "a sweep does not run (each cell starts from a solved neighbour, the first cold); "
+            "sweep a method that starts cold, e.g. pmp-continuation or a collocation label")
+
+
 def run_sweep(base, lengths, durations, label_text: str, obstacle: float | None,
               stream: TextIO, *, workers: int = 1, executor: str = "local",
               scheduler: str | None = None,
@@ -178,7 +194,7 @@ def run_sweep(base, lengths, durations, label_text: str, obstacle: float | None,
     """
     check(workers, executor, scheduler)
     tasks = bands(base, lengths, durations, label_text, obstacle, workers)
-    parse_label(label_text)  # a bad label stops here, not in every worker
+    check_label(label_text)  # a bad label stops here, not in every worker
     if workers == 1 and executor == "local":
         rows = [r for band in tasks for r in solve_band(band, stream, on_row)]
     else:
@@ -244,6 +260,7 @@ def sweep_command(args, stream: TextIO) -> int:
     base = get_scenario(args.scenario)
     if args.obstacle is not None and not (math.isfinite(args.obstacle) and args.obstacle >= 0):
         raise UsageError(f"--obstacle {args.obstacle}: need a finite height >= 0 (m)")
+    check_label(args.method)
     out = output_dir(args.out, "--out")
     claim_outputs(out, OUTPUTS, args.overwrite)
     started = stamp()

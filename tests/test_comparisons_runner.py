@@ -364,11 +364,13 @@ def test_dask_local_cluster_on_loopback_gives_the_same_rows(fake, tmp_path):
      "PMPOptions.continuation_ds must be > 0"),  # once unchecked when nodes was None
     # two spellings of one override: one row and one log would hold the later run only
     (["run", "table1", "--methods", "fake:N=7,N=7 fake:N=7;N=7"], "would share one results"),
-    (["run", "table1", "--methods", "fake", "--executor", "dask", "--scheduler", "noport"],
+    (["sweep", "--method", "pmp"], "'collocation-paper', which a sweep does not run"),
+    (["run", "table1", "--methods", "fake", "--executor", "dask", "--scheduler", "noport",
+      "--out", "{tmp}"],
      "--scheduler noport: cannot connect to a Dask scheduler"),
 ])
-def test_bad_input_is_one_line_and_exit_2(fake, argv, expected, capsys):
-    assert main(argv) == EXIT_USAGE
+def test_bad_input_is_one_line_and_exit_2(fake, argv, expected, capsys, tmp_path):
+    assert main([a.replace("{tmp}", str(tmp_path / "out")) for a in argv]) == EXIT_USAGE
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and expected in err
 
