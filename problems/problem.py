@@ -118,6 +118,9 @@ class Problem:
     """
 
     def __init__(self, scenario: Scenario, guess: str = "clearing"):
+        if not isinstance(scenario, Scenario):
+            hint = f" (get_scenario({scenario!r}) loads one)" if isinstance(scenario, str) else ""
+            raise TypeError(f"Problem needs a Scenario{hint}, got {type(scenario).__name__}")
         if guess not in GUESS_KINDS:
             raise ValueError(f"Problem(guess={guess!r}); allowed: {GUESS_KINDS}")
         self.guess_kind = guess

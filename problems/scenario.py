@@ -144,6 +144,49 @@ class Scenario:
     notes: str = ""
     """Free text carried into reports."""
 
+    def __post_init__(self):
+        """The checks that a ``Scenario`` built in Python (or changed with
+        ``dataclasses.replace``) needs to be solvable, with messages naming the field; a
+        file's fields are checked first, with their file and key, by ``parse_scenario``."""
+        where = f"Scenario {self.name!r}" + (f" ({self.source})" if self.source else "")
+
+        def bad(field_: str, need: str):
+            raise ScenarioError(f"{where}: {field_} = {getattr(self, field_)!r}; need {need}")
+
+        def finite(v) -> bool:
+            return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+
+        if not isinstance(self.name, str) or not NAME_PATTERN.fullmatch(self.name):
+            bad("name", "a plain file-name word (letters, digits, '_', '-', '.')")
+        for f in ("step_length", "duration"):
+            if not (finite(getattr(self, f)) and getattr(self, f) > 0):
+                bad(f, "a finite number > 0")
+        if not (len(self.dq1) == 2 and all(finite(v) for v in self.dq1)):
+            bad("dq1", "two finite rates (rad/s)")
+        act = self.active
+        if (not all(isinstance(j, int) and not isinstance(j, bool) for j in act)
+                or len(set(act)) != len(act) or not set(act) <= set(range(JOINTS))
+                or not {0, 2, 3, 4} <= set(act)):
+            bad("active", "distinct 0-based joints 0..5 including 0, 2, 3, 4")
+        if self.origin not in ORIGINS:
+            bad("origin", f"one of {list(ORIGINS)}")
+        if self.q1 is None and not (finite(self.hip_speed) and self.hip_speed > 0):
+            bad("hip_speed", "a finite speed > 0 (m/s) when q1 is not given")
+        if self.q1 is not None and not (len(self.q1) == 2 and all(finite(v) for v in self.q1)):
+            bad("q1", "None or two finite angles (rad)")
+        for f in ("q2", "dq2", "q6", "dq6"):
+            if not (len(getattr(self, f)) == 2 and all(finite(v) for v in getattr(self, f))):
+                bad(f, "two finite numbers")
+        if not (len(self.torque_max) == JOINTS
+                and all(finite(v) and v > 0 for v in self.torque_max)):
+            bad("torque_max", f"{JOINTS} finite limits > 0 (N m)")
+        if not (len(self.xi) == JOINTS and all(finite(v) and v > 0 for v in self.xi)):
+            bad("xi", f"{JOINTS} finite weights > 0")
+        if not (finite(self.obstacle_height) and self.obstacle_height >= 0):
+            bad("obstacle_height", "a finite height >= 0 (m)")
+        if not (finite(self.obstacle_peak) and 0 < self.obstacle_peak < 1):
+            bad("obstacle_peak", "a number in (0, 1)")
+
     def digest(self) -> str:
         """A 16-hex-digit hash of every value that defines the problem and the paper data
         (not ``title``, ``source`` nor ``notes``): equal digests, same problem. Results

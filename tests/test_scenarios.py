@@ -2,11 +2,18 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import pytest
 
-from gaitbench.problems import PAPER_SCENARIOS, ScenarioError, load_scenario, paper_scenario
+from gaitbench.problems import (
+    PAPER_SCENARIOS,
+    ScenarioError,
+    get_scenario,
+    load_scenario,
+    paper_scenario,
+)
 from gaitbench.problems.scenario import scenario_path
 
 PAPER = {  # section 5: L, T, q1' at both ends, energy (J)
@@ -129,3 +136,27 @@ def test_unreachable_user_step_names_the_file(tmp_path):
 def test_bundled_files_are_the_paper_scenarios():
     for name in PAPER_SCENARIOS:
         assert scenario_path(name).is_file()
+
+
+@pytest.mark.parametrize(("change", "pattern"), [
+    ({"duration": math.nan}, r"duration = nan; need a finite number > 0"),
+    ({"step_length": -0.5}, r"step_length = -0.5; need a finite number > 0"),
+    ({"active": (0, 1)}, r"active = \(0, 1\); need distinct 0-based joints"),
+    ({"torque_max": (150.0,) * 5}, r"torque_max = .*; need 6 finite limits"),
+    ({"name": "a/b"}, r"name = 'a/b'; need a plain file-name word"),
+    ({"hip_speed": math.inf}, r"hip_speed = inf; need a finite speed"),
+])
+def test_a_scenario_changed_in_python_is_checked_naming_the_field(change, pattern):
+    """dataclasses.replace on a loaded scenario went unchecked: a NaN duration surfaced as a
+    BoundaryError blaming table1.toml for 'a hip travelling nan m', a short active tuple as
+    a KeyError."""
+    sc = get_scenario("table1")
+    with pytest.raises(ScenarioError, match=pattern):
+        dataclasses.replace(sc, **change)
+
+
+def test_problem_of_a_name_says_to_load_the_scenario():
+    from gaitbench.problems import Problem
+
+    with pytest.raises(TypeError, match=r"get_scenario\('table1'\) loads one"):
+        Problem("table1")
