@@ -1,6 +1,9 @@
 """The whole chain through the command line on the smoke suite (table1 x collocation-hard-hs,
-N=20): run, results row, MCAP log, report and figures; every number of the row recomputed
-from the log it points to. Needs the collocation method."""
+N=20): run, results row, MCAP log, report and figures. The row's figures of merit (energy,
+contact forces, violations, dynamic consistency, peak torque, the feasibility verdict and the
+checks it failed) are recomputed from the motion in the log it points to; its solver
+numbers (status, success, cost, iterations, times) are read back from the log's records; the
+report's row shows them. Needs the collocation method."""
 
 from __future__ import annotations
 
@@ -10,7 +13,7 @@ import pytest
 
 from gaitbench.comparisons.cli import main
 from gaitbench.comparisons.report import fill_from_logs
-from gaitbench.comparisons.results import read_results
+from gaitbench.comparisons.results import failed_checks, read_results
 from gaitbench.methods import available
 from gaitbench.problems import Problem, load_scenario
 
@@ -59,6 +62,8 @@ def recomputed_from_log(log, tmp_path) -> dict[str, float]:
     q_end = resim[[f"q_{j + 1}" for j in active]].to_numpy()[-1]
     heel = np.array(problem.model.points(q_end)[2]).ravel()
     return {
+        "violations": violations,
+        "peak_torque": float(np.max(np.abs(tau[:, active]))),
         "energy_J": float(np.trapezoid(np.sum(np.abs(dq * tau), axis=1), t)),
         "min_N_A": float(NA.min()),
         "min_N_B": float(NB.min()),
@@ -78,8 +83,19 @@ def test_smoke_suite_end_to_end(tmp_path, capsys):
     assert code == (0 if row["success"] else 1)
     assert row["scenario"] == "table1" and row["scheme"] == "hermite-simpson" and row["N"] == 20
     log = read(out / row["log"])
-    for key, value in recomputed_from_log(log, tmp_path).items():
+    again = recomputed_from_log(log, tmp_path)
+    violations = again.pop("violations")
+    for key, value in again.items():
         assert row[key] == pytest.approx(value, rel=1e-9, abs=1e-12), key
+    checks = failed_checks(violations, again["dyn_consistency"])
+    assert (row["failed_checks"] if isinstance(row["failed_checks"], str) else "") == checks
+    assert bool(row["feasible"]) == (checks == "")
+    run, stats = log.run, log.metadata["stats"]
+    assert (row["status"], bool(row["success"])) == (run["status"], run["success"])
+    assert row["cost"] == pytest.approx(run["cost"], rel=1e-12)
+    assert row["iterations"] == stats["iterations"] == run["iterations"]
+    for key in ("setup_s", "solve_s", "total_s", "evaluate_s"):
+        assert row[key] == stats[key], key
     families = log.metadata["evaluation"]["violations"]
     worst = max(families, key=families.get)
     named = row["worst_constraint"] if isinstance(row["worst_constraint"], str) else ""
@@ -91,7 +107,11 @@ def test_smoke_suite_end_to_end(tmp_path, capsys):
     assert main(["run", "smoke", "--out", str(out)]) == code  # resumed: nothing to run
     assert "0 to run, 1 already finished" in capsys.readouterr().out
     assert main(["report", str(out)]) == 0
-    assert "## Reproduction: table1" in capsys.readouterr().out
+    report = capsys.readouterr().out
+    assert "## Reproduction: table1" in report
+    shown = next(line for line in report.splitlines()
+                 if line.startswith(f"| {row['method']} |") and f"{row['energy_J']:.1f}" in line)
+    assert f"{row['max_violation']:.1e}" in shown and f"{row['total_s']:.1f}" in shown
     assert main(["plot", str(out)]) == 0
     for name in ("table1_stick", "table1_torques", "table1_contact", "cost_vs_runtime"):
         assert (out / "figures" / f"{name}.png").exists()
