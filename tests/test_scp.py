@@ -268,8 +268,11 @@ def test_double_integrator_reaches_the_known_optimum(solver):
 def test_table1_converges_to_the_ipopt_optimum_of_the_same_mesh(solver):
     """Hard Table I on 20 intervals: SCP converges with every constraint imposed at every
     node, the evaluator finds no mesh violation, and the cost is IPOPT's on the same NLP
-    from the same start (the issue asks for 1 %). Measured from the default clearing guess
-    (``problems/guess.py``): 0.05314 both (SCP 88 iterations, IPOPT 18). From the straight
+    from the same start: the issue asks for 1 %; the test holds it to 1e-4, since SCP stops
+    once its predicted decrease is below decrease_tol (1 + |J|), about 2e-5 of this J.
+    Measured from the default clearing guess (``problems/guess.py``), 2026-12-21: 0.0531396
+    against IPOPT's 0.0531391, 9.2e-6 above it with either QP solver (SCP 88 iterations,
+    IPOPT 18). From the straight
     interpolation SCP stopped at another local optimum, 2.4 % above IPOPT's (0.06287
     against 0.06137); under the earlier stance-ankle reading of O the straight start gave
     0.08197 both, and the clearing one sends IPOPT to 0.835 (365 iterations) while SCP
@@ -285,7 +288,7 @@ def test_table1_converges_to_the_ipopt_optimum_of_the_same_mesh(solver):
     X0, U0, _ = starting_point(problem, N, None)
     ref = ipopt_reference(subproblem(problem, N).mesh, X0, U0)
     assert ref.success, ref.status
-    assert res.stats["objective"] == pytest.approx(ref.cost, rel=1e-2)
+    assert res.stats["objective"] == pytest.approx(ref.cost, rel=1e-4)
 
 
 def test_osqp_is_set_up_once_and_sees_every_bound_change():
