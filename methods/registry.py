@@ -7,7 +7,12 @@ turns any exception into a failed result, and attaches the common evaluator's ve
 
 from __future__ import annotations
 
+import contextlib
 import importlib
+import os
+import signal
+import sys
+import threading
 import time
 import traceback
 from collections.abc import Callable
@@ -101,6 +106,8 @@ def solve(
 
     Raises:
         MethodError: unknown method or options of the wrong type.
+        KeyboardInterrupt: Ctrl-C during the solve, even where the solver's callbacks
+            swallowed it (``_interrupts_kept``): its result is not returned.
     """
     spec = get(method)
     if options is None:
@@ -111,7 +118,8 @@ def solve(
         )
     t0 = time.perf_counter()
     try:
-        result = spec.run(problem, options, guess)
+        with _interrupts_kept(f"{method} on {problem.name}"):
+            result = spec.run(problem, options, guess)
     except Exception as exc:  # a failure is a result, never a crash of the suite
         result = SolveResult(
             scenario=problem.name,
@@ -139,6 +147,39 @@ def solve(
                 message=(result.message + f"\nevaluator failed: {type(exc).__name__}: {exc}"),
             )
     return result
+
+
+@contextlib.contextmanager
+def _interrupts_kept(what: str):
+    """Make a Ctrl-C during a solve reach the caller. CasADi turns the KeyboardInterrupt
+    raised inside a function evaluation into a failed evaluation, which IPOPT survives: the
+    solve went on and returned a result of a cut-short run as if nothing had happened (a
+    suite then saved it as finished; audit of 2026-12-21). The signal is noted here and
+    raised again once the method returns; a second Ctrl-C ends the process at once (by
+    SIGINT's default action: files are written atomically, so none is left half-written).
+    Only in the main thread, where Python takes signals, and not where SIGINT is ignored."""
+    if (threading.current_thread() is not threading.main_thread()
+            or signal.getsignal(signal.SIGINT) in (signal.SIG_IGN, None)):
+        yield
+        return
+    hit = []
+
+    def note(signum, frame):
+        hit.append(signum)
+        if len(hit) > 1:
+            signal.signal(signal.SIGINT, signal.SIG_DFL)
+            os.kill(os.getpid(), signal.SIGINT)
+        print(f"interrupted: {what} stops when the solver returns (Ctrl-C again: at once)",
+              file=sys.stderr, flush=True)
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGINT, note)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if hit:
+        raise KeyboardInterrupt(f"interrupted during {what}; its result is discarded")
 
 
 def _plain(options: Any) -> dict[str, Any]:

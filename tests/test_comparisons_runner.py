@@ -486,3 +486,27 @@ def test_a_scenario_file_may_not_pass_itself_off_as_a_paper_scenario(tmp_path, c
     err = capsys.readouterr().err
     assert str(changed) in err and "'table1' is a paper scenario's" in err
     assert not out.exists()
+
+
+def test_a_ctrl_c_that_the_solver_swallows_still_stops_the_run(monkeypatch):
+    """CasADi turns a KeyboardInterrupt raised inside IPOPT's callbacks into a failed
+    function evaluation; IPOPT went on and the suite saved the cut-short result as a
+    finished run. A method that swallows the interrupt and returns 'converged' stands for
+    it: methods.solve raises KeyboardInterrupt instead of returning that result."""
+    import os
+    import signal
+
+    def swallowing(problem, options, guess):
+        try:
+            os.kill(os.getpid(), signal.SIGINT)
+            for _ in range(10**6):  # the handler runs between bytecodes
+                pass
+        except KeyboardInterrupt:
+            pass  # what CasADi does with it
+        return SolveResult(problem.name, "swallow", True, "converged")
+
+    monkeypatch.setitem(registry._REGISTRY, "swallow",
+                        registry.MethodSpec("swallow", FakeOptions, swallowing))
+    with pytest.raises(KeyboardInterrupt, match="interrupted during swallow on table1"):
+        registry.solve(paper_problem("table1"), "swallow", FakeOptions())
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # put back
