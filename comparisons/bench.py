@@ -22,7 +22,7 @@ import numpy as np
 import pandas as pd
 
 from .errors import UsageError
-from .paths import claim_outputs, output_dir
+from .paths import check_outputs, output_dir, remove_outputs
 from .render import to_markdown
 from .specs import MethodLabel, build_options
 
@@ -56,6 +56,11 @@ def _per_iteration_ms(stats: dict) -> float:
     return 1e3 * solve_s / it if isinstance(it, int) and it > 0 else math.nan
 
 
+def _label(formulation: str, scheme: str, N: int) -> MethodLabel:
+    return MethodLabel(f"collocation-{formulation}-{scheme}", "collocation",
+                       {"formulation": formulation, "scheme": scheme, "N": N})
+
+
 def run_bench(problem, sizes: list[int], schemes: list[str], formulation: str,
               stream: TextIO) -> pd.DataFrame:
     """One row per (scheme, N, start) with status, success, solve_s, total_s, iterations,
@@ -66,9 +71,7 @@ def run_bench(problem, sizes: list[int], schemes: list[str], formulation: str,
     for scheme in schemes:
         previous = None
         for N in sorted(sizes):
-            label = MethodLabel(f"collocation-{formulation}-{scheme}", "collocation",
-                                {"formulation": formulation, "scheme": scheme, "N": N})
-            options = build_options(label)
+            options = build_options(_label(formulation, scheme, N))
             starts = [("cold", None)] + ([("warm", previous)] if previous is not None else [])
             cold = None
             for start, guess in starts:
@@ -139,8 +142,11 @@ def bench_command(args, stream: TextIO) -> int:
     sizes = parse_list(args.sizes, int, "--sizes")
     schemes = parse_list(args.schemes, str, "--schemes")
     problem = Problem(get_scenario(args.scenario))
+    for scheme in schemes:  # a bad scheme or formulation stops before any solve
+        for N in sizes:
+            build_options(_label(args.formulation, scheme, N))
     out = output_dir(args.out, "--out")
-    claim_outputs(out, OUTPUTS, args.overwrite)
+    check_outputs(out, OUTPUTS, args.overwrite)
     stamp = provenance(problem.name, args.formulation)  # the commit and time it started at
     df = run_bench(problem, sizes, schemes, args.formulation, stream)
     ok = df[df["success"]]
@@ -151,6 +157,7 @@ def bench_command(args, stream: TextIO) -> int:
          for (s, st), g in ok.groupby(["scheme", "start"])],
         columns=["scheme", "start", "exponent", "exponent_per_iteration", "points"],
     )
+    remove_outputs(out, OUTPUTS)
     df.assign(**stamp).to_csv(out / "bench.csv", index=False)
     fits.assign(**stamp).to_csv(out / "bench_fit.csv", index=False)
     save(bench_figure(ok, sizes, schemes, f"{problem.name}, {args.formulation}"),

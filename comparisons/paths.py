@@ -39,11 +39,11 @@ def output_dir(path: str | Path, what: str, create: bool = True) -> Path:
     return path
 
 
-def claim_outputs(directory: Path, names: tuple[str, ...], overwrite: bool) -> None:
-    """Make room in ``directory`` for a command's output files ``names``: when an earlier
-    run left any of them, refuse (so that a finished sweep or benchmark is not replaced
-    unasked), or with ``overwrite`` delete them all first (so that no earlier file is left
-    beside the new ones to be taken for theirs).
+def check_outputs(directory: Path, names: tuple[str, ...], overwrite: bool) -> None:
+    """Refuse to start a command whose output files ``names`` an earlier run left in
+    ``directory`` unless ``overwrite`` (a finished sweep or benchmark is not replaced
+    unasked). Nothing is deleted here: ``remove_outputs`` does that once the new results
+    are in hand, so a command that fails before then leaves the earlier files whole.
 
     Raises:
         UsageError: one of them exists and ``overwrite`` is False.
@@ -52,8 +52,13 @@ def claim_outputs(directory: Path, names: tuple[str, ...], overwrite: bool) -> N
     if found and not overwrite:
         raise UsageError(f"{found[0]} exists (an earlier run's output): choose another --out, "
                          "or pass --overwrite to replace it")
-    for path in found:
-        path.unlink()
+
+
+def remove_outputs(directory: Path, names: tuple[str, ...]) -> None:
+    """Delete the earlier run's files ``names`` from ``directory`` just before the new
+    ones are written, so that none is left beside them to be taken for theirs."""
+    for name in names:
+        (directory / name).unlink(missing_ok=True)
 
 
 def note_other_files(target: Path, written, stream, suffixes=(".csv", ".png", ".pdf")) -> None:

@@ -27,7 +27,7 @@ from .environment import stamp
 from .errors import UsageError
 from .executors import check
 from .executors import stream as run_stream
-from .paths import claim_outputs, output_dir
+from .paths import check_outputs, output_dir, remove_outputs
 from .specs import build_options, parse_label
 
 MAX_COUNT = 1000
@@ -261,14 +261,17 @@ def sweep_command(args, stream: TextIO) -> int:
     if args.obstacle is not None and not (math.isfinite(args.obstacle) and args.obstacle >= 0):
         raise UsageError(f"--obstacle {args.obstacle}: need a finite height >= 0 (m)")
     check_label(args.method)
+    check(args.jobs, args.executor, args.scheduler)
     out = output_dir(args.out, "--out")
-    claim_outputs(out, OUTPUTS, args.overwrite)
+    check_outputs(out, OUTPUTS, args.overwrite)
     started = stamp()
     partial = out / "sweep.partial.csv"
+    kept: list[dict] = []
 
     def keep(row: dict) -> None:  # each finished cell on disk at once: Ctrl-C keeps it
+        kept.append(row)
         with_provenance(pd.DataFrame([row]), base.name, args.method, started).to_csv(
-            partial, mode="a", header=not partial.exists(), index=False)
+            partial, mode="a" if len(kept) > 1 else "w", header=len(kept) == 1, index=False)
 
     try:
         df = run_sweep(base, lengths, durations, args.method, args.obstacle, stream,
@@ -281,6 +284,7 @@ def sweep_command(args, stream: TextIO) -> int:
     df = with_provenance(df, base.name, args.method, started)
     tmp = out / ".sweep.csv.tmp"
     df.to_csv(tmp, index=False)
+    remove_outputs(out, tuple(n for n in OUTPUTS if n != "sweep.partial.csv"))
     tmp.replace(out / "sweep.csv")
     partial.unlink(missing_ok=True)
     energy = df.assign(energy_J=df["energy_J"].where(df["success"]))

@@ -216,7 +216,8 @@ def test_bench_and_sweep_tables_name_the_commit_they_started_at(stand_in, monkey
         assert set(pd.read_csv(tmp_path / "b" / name)["commit"]) == {"started after 0 solves"}
 
 
-def test_an_earlier_sweep_or_benchmark_is_not_replaced_unasked(stand_in, tmp_path, capsys):
+def test_an_earlier_sweep_or_benchmark_is_not_replaced_unasked(stand_in, tmp_path, capsys,
+                                                                monkeypatch):
     """A second sweep into the same directory used to replace the first's sweep.csv
     without a word, and could leave the first's figures beside the new table."""
     out = tmp_path / "s"
@@ -234,6 +235,13 @@ def test_an_earlier_sweep_or_benchmark_is_not_replaced_unasked(stand_in, tmp_pat
     assert main(bench) == 0
     assert main(bench) == 2
     assert main([*bench, "--overwrite"]) == 0
+    # --overwrite with a bad argument: refused before anything earlier is deleted
+    assert _sweep(out, "--overwrite", "--jobs", "0") == 2
+    assert (out / "sweep.csv").exists() and (out / "sweep_success.pdf").exists()
+    earlier = (tmp_path / "b" / "bench.csv").read_bytes()
+    monkeypatch.undo()  # the real collocation options, which refuse a bogus scheme
+    assert main([*bench[:4], "bogus", *bench[5:], "--overwrite"]) == 2
+    assert (tmp_path / "b" / "bench.csv").read_bytes() == earlier
 
 
 def test_an_interrupted_sweep_keeps_its_finished_cells(stand_in, tmp_path, monkeypatch):
