@@ -275,7 +275,7 @@ def read_results(directory: str | Path) -> pd.DataFrame:
         raise ResultsFileError(f"{path}: no {', '.join(missing)} column(s); every results "
                                "table has them")
     for col in REQUIRED:
-        empty = df[col].isna()
+        empty = df[col].isna() | (df[col].astype("string").str.strip() == "").fillna(False)
         if empty.any():
             i = int(np.flatnonzero(empty.to_numpy())[0])
             raise ResultsFileError(f"{path}: line {i + 2}: column {col} is empty")
@@ -283,6 +283,13 @@ def read_results(directory: str | Path) -> pd.DataFrame:
     if dup.any():
         raise ResultsFileError(f"{path}: run_id {df['run_id'][dup].iloc[0]!s} is on two rows; "
                                "remove one")
+    pair = df.duplicated(["scenario", "method"])
+    if pair.any():
+        i = int(np.flatnonzero(pair.to_numpy())[0])
+        raise ResultsFileError(
+            f"{path}: line {i + 2}: scenario {df['scenario'].iloc[i]!s} x method "
+            f"{df['method'].iloc[i]!s} is on two rows (run_id {df['run_id'].iloc[i]!s}); "
+            "remove one")
     return df
 
 

@@ -262,6 +262,9 @@ def _twice(text: str) -> str:
     (_without_column("success"), "no success column"),
     (_empty_method, "line 3: column method is empty"),
     (_twice, "run_id table2__fake is on two rows"),
+    (lambda text: text.replace("table1__fake,table1,", "table1__fake,table2,", 1),
+     r"line 3: scenario table2 x method fake is on two rows"),
+    (lambda text: text.replace("table1__fake,", "   ,", 1), "line 2: column run_id is empty"),
 ])
 def test_a_damaged_results_table_is_refused_and_left_as_it_is(fake, tmp_path, capsys, damage,
                                                               expected):
