@@ -77,9 +77,10 @@ def select(targets: list[str]) -> Selection:
     Every scenario file is parsed here, so a malformed file stops before any run starts.
 
     Raises:
-        UsageError: a target is neither a suite, a paper scenario nor an existing file; two
-            scenarios share a name; a file takes a paper scenario's name with other data.
-        ScenarioError: a scenario file is malformed.
+        UsageError: a target is neither a suite, a paper scenario nor an existing file, or two
+            scenarios share a name.
+        ScenarioError: a scenario file is malformed, or takes a paper scenario's name with
+            other data (``get_scenario``).
     """
     if not targets:
         targets = ["paper"]
@@ -103,12 +104,6 @@ def select(targets: list[str]) -> Selection:
         sc = get_scenario(ref)
         if sc.name in seen:
             raise UsageError(f"two scenarios are named {sc.name!r}; names must be unique")
-        if (ref not in PAPER_SCENARIOS and sc.name in PAPER_SCENARIOS
-                and sc.digest() != get_scenario(sc.name).digest()):
-            raise UsageError(
-                f"{ref}: name = {sc.name!r} is a paper scenario's, but the file's data differ "
-                "from it; give the file another name (the report would put the paper's table "
-                "beside it, and its runs would replace the paper scenario's)")
         seen.add(sc.name)
         ref = ref if ref in PAPER_SCENARIOS else str(Path(ref).resolve())
         scenarios.append((ref, sc))

@@ -513,7 +513,19 @@ def paper_scenario(name: str) -> Scenario:
 
 
 def get_scenario(name_or_path: str | Path) -> Scenario:
-    """A bundled scenario by name, or a scenario file by path."""
+    """A bundled scenario by name, or a scenario file by path.
+
+    Raises:
+        ScenarioError: as ``load_scenario``; or the file takes a paper scenario's name with
+            other data (reports would put the paper's table beside it, and its runs would
+            replace the paper scenario's).
+    """
     if str(name_or_path) in PAPER_SCENARIOS:
         return paper_scenario(str(name_or_path))
-    return load_scenario(name_or_path)
+    sc = load_scenario(name_or_path)
+    if sc.name in PAPER_SCENARIOS and sc.digest() != paper_scenario(sc.name).digest():
+        raise ScenarioError(
+            f"{name_or_path}: name = {sc.name!r} is a paper scenario's, but the file's data "
+            "differ from it; give the file another name (the report would put the paper's "
+            "table beside it, and its runs would replace the paper scenario's)")
+    return sc

@@ -489,6 +489,10 @@ def test_a_scenario_file_may_not_pass_itself_off_as_a_paper_scenario(tmp_path, c
     err = capsys.readouterr().err
     assert str(changed) in err and "'table1' is a paper scenario's" in err
     assert not out.exists()
+    for argv in (["scenarios", "show", str(changed)], ["sweep", "--scenario", str(changed)],
+                 ["bench", "--scenario", str(changed)]):  # every command that reads a file
+        assert main(argv) == EXIT_USAGE
+        assert "'table1' is a paper scenario's" in capsys.readouterr().err
 
 
 def test_a_ctrl_c_that_the_solver_swallows_still_stops_the_run(monkeypatch):
