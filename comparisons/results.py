@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import csv
 import datetime as dt
+import hashlib
 import io
 import math
 import os
@@ -100,12 +101,21 @@ REQUIRED = ("run_id", "scenario", "method", "status", "success")
 missing from a table written before they existed, or empty where they do not apply)."""
 
 
+MAX_RUN_ID = 160
+"""Longest run id: with '.mcap' it names the log file (file systems allow 255 bytes); a
+longer one keeps its start and ends in a hash of the whole scenario and label."""
+
+
 def run_id(scenario: str, label: str) -> str:
     """Key of a run in a results directory (also the stem of its log file)."""
     def safe(text: str) -> str:
         return "".join(c if c.isalnum() or c in "-_." else "_" for c in text)
 
-    return f"{safe(scenario)}__{safe(label)}"
+    key = f"{safe(scenario)}__{safe(label)}"
+    if len(key) <= MAX_RUN_ID:
+        return key
+    tag = hashlib.sha256(f"{scenario}\0{label}".encode()).hexdigest()[:12]
+    return f"{key[:MAX_RUN_ID - 13]}-{tag}"
 
 
 def _num(value: Any) -> float:

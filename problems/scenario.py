@@ -23,8 +23,13 @@ from .errors import ScenarioError
 
 SCHEMA = 1
 
-NAME_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,99}")
-"""What a scenario's ``name`` may be: it becomes part of its runs' log file names."""
+NAME_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,79}")
+"""What a scenario file's ``name`` may be: it becomes part of its runs' log file names. At
+most 80 characters, so that a sweep's cell names (the name + '_L0.510_T0.340', 94) fit in
+CELL_NAME_PATTERN's 100."""
+
+CELL_NAME_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,99}")
+"""What a Scenario built in Python may be named (a file's name plus a sweep cell's suffix)."""
 JOINTS = 6
 
 DEFAULT_TORQUE_MAX = 150.0
@@ -156,7 +161,7 @@ class Scenario:
         def finite(v) -> bool:
             return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
 
-        if not isinstance(self.name, str) or not NAME_PATTERN.fullmatch(self.name):
+        if not isinstance(self.name, str) or not CELL_NAME_PATTERN.fullmatch(self.name):
             bad("name", "a plain file-name word (letters, digits, '_', '-', '.')")
         for f in ("step_length", "duration"):
             if not (finite(getattr(self, f)) and getattr(self, f) > 0):

@@ -517,3 +517,14 @@ def test_a_ctrl_c_that_the_solver_swallows_still_stops_the_run(monkeypatch):
     with pytest.raises(KeyboardInterrupt, match="interrupted during swallow on table1"):
         registry.solve(paper_problem("table1"), "swallow", FakeOptions())
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # put back
+
+
+def test_a_long_label_still_names_a_log_file_and_stays_apart():
+    """A 94-character scenario name with a 300-character label gave a run without a log
+    ('File name too long'); run ids are capped, a hash of the whole keeps them apart."""
+    from gaitbench.comparisons.results import MAX_RUN_ID, run_id
+
+    assert run_id("table1", "collocation-hard-hs:N=20") == "table1__collocation-hard-hs_N_20"
+    long = "collocation-hard-hs:" + "max_iter=60," * 24
+    a, b = run_id("s" * 94, long + "tol=1e-8"), run_id("s" * 94, long + "tol=1e-9")
+    assert len(a) == len(b) == MAX_RUN_ID and a != b

@@ -90,6 +90,7 @@ def test_a_step_no_longer_than_half_the_foot_names_the_field(tmp_path):
         (BASE.replace('name = "user"', 'name = "../../elsewhere"'),
          r"'name' must be a plain file-name word"),
         (BASE.replace('name = "user"', 'name = "my step"'), r"'name' must be a plain"),
+        (BASE.replace('name = "user"', f'name = "{"s" * 81}"'), r"'name' must be a plain"),
         (BASE.replace("length_m = 0.5", "length_m = 1" + "0" * 400),
          r"'step\.length_m' is too large"),
         (BASE + "\n[clearance]\npoints = [['C']]\n", r"clearance\.points.*non-empty list"),
