@@ -44,6 +44,7 @@ from gaitbench.problems.model import full_model
 from .errors import UsageError
 from .paths import row_log
 from .results import read_results
+from .tables import canonical_order
 
 
 @dataclass(frozen=True)
@@ -62,6 +63,9 @@ class Motion:
     """Heel normal force of the stance foot (K,), N."""
     N_B: np.ndarray
     """Toe normal force (K,), N."""
+    clearance: float = math.nan
+    """How far the swing foot's sole points enter the ground or obstacle at worst (m, > 0
+    inside), the evaluator's verdict recorded in the log (NaN when it has none)."""
 
     @property
     def toe_share(self) -> np.ndarray:
@@ -85,8 +89,10 @@ def motion_from_log(path: str | Path) -> Motion | None:
     def cols(df, prefix):
         return df[[f"{prefix}_{i}" for i in range(1, 7)]].to_numpy(float)
 
+    verdict = (log.metadata.get("evaluation") or {}).get("violations") or {}
     return Motion(st["t"].to_numpy(float), cols(st, "q"), cols(st, "dq"), cols(tq, "tau"),
-                  ct["N_A"].to_numpy(float), ct["N_B"].to_numpy(float))
+                  ct["N_A"].to_numpy(float), ct["N_B"].to_numpy(float),
+                  float(verdict.get("clearance", math.nan)))
 
 
 POSITIVE_SHARE = 0.95
@@ -115,6 +121,15 @@ def _late_peak(m: Motion, joints: tuple[int, ...]) -> tuple[str, bool]:
 def _contact(m: Motion) -> tuple[str, bool]:
     low = float(min(m.N_A.min(), m.N_B.min()))
     return f"min {low:.1f} N", low >= -FEASIBILITY_TOL["contact_A"]
+
+
+def _avoided(m: Motion) -> tuple[str, bool]:
+    """The collision zone avoided: the clearance (25) within its tolerance, and the
+    contact held too, as the statement says."""
+    text, held = _contact(m)
+    inside = m.clearance
+    ok = bool(math.isfinite(inside) and inside <= FEASIBILITY_TOL["clearance"])
+    return f"{1e3 * inside:.2f} mm into the zone at worst, {text}", ok and held
 
 
 def _early_toe(m: Motion) -> tuple[str, bool]:
@@ -166,7 +181,7 @@ FEATURES = (
             "great efforts at hip and knee of the swing leg just before the final time",
             lambda m: _late_peak(m, (3, 4))),
     Feature("obstacle", "5.1.2, Fig. 12", "the collision zone is avoided (contact too)",
-            _contact),
+            _avoided),
     Feature("table3_heel_up", "5.1.3, Fig. 13",
             "the swing foot moves backwards and upwards at the beginning", _early_toe),
     Feature("table3_heel_up", "5.1.3, Fig. 13",
@@ -194,7 +209,7 @@ def feature_table(directory: str | Path, stream: TextIO | None = None) -> pd.Dat
     says, method, success, feasible, measured, holds. A row whose log file is gone is left
     out and said so on ``stream``; a damaged log raises ``LogError``."""
     directory = Path(directory)
-    df = read_results(directory)
+    df = canonical_order(read_results(directory))  # the methods in the report's order
     motions: dict[int, Motion | None] = {}
     rows = []
     for f in FEATURES:
@@ -243,13 +258,15 @@ def features_command(directory: str, fmt: str, out: TextIO, err: TextIO) -> int:
 
 def markdown(table: pd.DataFrame) -> str:
     """The table as Markdown, one block per scenario; 'yes'/'no' per run, failed runs
-    marked '(failed)'."""
+    marked '(failed)', converged runs whose motion the evaluator finds infeasible
+    '(infeasible)' (a statement may hold on a motion that breaks a constraint)."""
     out = []
     for (scen, where, says), g in table.groupby(["scenario", "where", "says"], sort=False):
         out.append(f"**{scen}**, {where}: \"{says}\"\n")
         out.append("| method | holds | measured |\n|---|---|---|")
         for _, r in g.iterrows():
-            tag = "" if r["success"] else " (failed)"
+            tag = (" (failed)" if not r["success"] else
+                   " (infeasible)" if r["feasible"] is False else "")
             out.append(f"| {r['method']}{tag} | {'yes' if r['holds'] else 'no'} | "
                        f"{r['measured']} |")
         out.append("")

@@ -126,3 +126,26 @@ def test_stance_ankle_impulse_is_the_angular_momentum_balance_about_the_ankle():
     gravity = m.sum() * P.gravity * np.trapezoid(xG, t)
     assert impulse == pytest.approx(H[-1] - H[0] + gravity, abs=1e-2)  # N m s
     assert np.mean(xG) > 0.0 and impulse > 0.0
+
+
+def test_the_obstacle_statement_needs_the_clearance_and_the_contact():
+    """'The collision zone is avoided (contact too)' was measured on the contact alone."""
+    K = 5
+    base = dict(t=np.linspace(0, 0.3, K), q=np.zeros((K, 6)), dq=np.zeros((K, 6)),
+                tau=np.zeros((K, 6)), N_A=np.full(K, 100.0), N_B=np.full(K, 100.0))
+    avoided = next(f.measure for f in ft.FEATURES if f.scenario == "obstacle")
+    assert avoided(ft.Motion(**base, clearance=0.0))[1]
+    assert not avoided(ft.Motion(**base, clearance=0.002))[1]  # 2 mm inside: over 1 mm
+    assert not avoided(ft.Motion(**base))[1]  # no verdict in the log: not shown to hold
+    base["N_A"] = np.full(K, -50.0)
+    assert not avoided(ft.Motion(**base, clearance=0.0))[1]
+
+
+def test_a_statement_on_an_infeasible_motion_is_marked():
+    table = pd.DataFrame([
+        {"scenario": "table4_swing_ankle", "where": "5.2.1", "says": "a transfer",
+         "method": m, "success": s, "feasible": f, "measured": "x", "holds": True}
+        for m, s, f in (("a", True, True), ("b", True, False), ("c", False, None))])
+    text = ft.markdown(table)
+    assert "| a | yes |" in text and "| b (infeasible) | yes |" in text
+    assert "| c (failed) | yes |" in text
