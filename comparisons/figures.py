@@ -53,11 +53,17 @@ class Run:
     """The row's success flag (failed runs are drawn dashed)."""
     status: str
     """The row's status."""
+    failed_checks: str = ""
+    """The row's failed_checks: what made a converged run's motion infeasible ('' if
+    nothing did)."""
 
     @property
     def style(self) -> dict:
-        """Line style: solid when successful, dashed and lighter when failed."""
-        return {"ls": "-", "alpha": 1.0} if self.success else {"ls": "--", "alpha": 0.6}
+        """Line style: solid when successful and feasible, dotted when converged to an
+        infeasible motion, dashed and lighter when failed."""
+        if not self.success:
+            return {"ls": "--", "alpha": 0.6}
+        return {"ls": ":" if self.failed_checks else "-", "alpha": 1.0}
 
 
 def _logs(directory: Path, rows: pd.DataFrame, stream: TextIO | None = None
@@ -73,7 +79,9 @@ def _logs(directory: Path, rows: pd.DataFrame, stream: TextIO | None = None
             continue
         if path.exists():
             ok = bool(r["success"]) if not pd.isna(r["success"]) else False
-            out[r["method"]] = Run(read(path), ok, "" if pd.isna(r["status"]) else r["status"])
+            checks = r.get("failed_checks")
+            out[r["method"]] = Run(read(path), ok, "" if pd.isna(r["status"]) else r["status"],
+                                   "" if pd.isna(checks) else str(checks))
         elif stream is not None:
             print(f"{r['scenario']}: {r['method']} left out of the figures: its log {path} is "
                   "missing", file=stream)
@@ -81,7 +89,11 @@ def _logs(directory: Path, rows: pd.DataFrame, stream: TextIO | None = None
 
 
 def _legend(method: str, run: Run) -> str:
-    return method if run.success else f"{method} (failed: {run.status})"
+    if not run.success:
+        return f"{method} (failed: {run.status})"
+    if run.failed_checks:
+        return f"{method} (infeasible: {run.failed_checks.split('; ')[0]})"
+    return method
 
 
 def _cols(df: pd.DataFrame, prefix: str) -> list[str]:
@@ -272,19 +284,27 @@ def costate_panels(logs: dict[str, Run]) -> list[tuple[str, str]]:
 
 
 def cost_vs_runtime(df: pd.DataFrame):
-    """Evaluated cost against total runtime, one marker per run, filled when successful."""
+    """Evaluated cost against the method's runtime, one marker per run: filled when it
+    converged to a feasible motion, a cross when converged to an infeasible one, hollow
+    when it failed."""
     plt = _plt()
     fig, ax = plt.subplots(figsize=(5, 4))
     for method, g in df.groupby("method", sort=False):
         ok = g["success"].fillna(False).astype(bool)
-        line = ax.scatter(g.loc[ok, "total_s"], g.loc[ok, "cost"], label=method)
+        feasible = g["feasible"].fillna(True).astype(bool) if "feasible" in g else ok | True
+        line = ax.scatter(g.loc[ok & feasible, "total_s"], g.loc[ok & feasible, "cost"],
+                          label=method)
+        color = line.get_facecolor()
+        ax.scatter(g.loc[ok & ~feasible, "total_s"], g.loc[ok & ~feasible, "cost"],
+                   marker="x", color=color)
         ax.scatter(g.loc[~ok, "total_s"], g.loc[~ok, "cost"], facecolors="none",
-                   edgecolors=line.get_facecolor())
+                   edgecolors=color)
     ax.set_xscale("log")
-    ax.set_xlabel("total runtime (s)")
+    ax.set_xlabel("the method's runtime total_s (s)")
     ax.set_ylabel("cost J (eq. 31, adimensional)")
     ax.legend(fontsize=7)
-    ax.set_title("cost against runtime, every run of the suite (hollow: failed)", fontsize=10)
+    ax.set_title("cost against runtime, every run of the suite\n(filled: feasible, x: "
+                 "converged but infeasible, hollow: failed)", fontsize=9)
     return fig
 
 

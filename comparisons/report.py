@@ -69,8 +69,9 @@ def build_tables(df: pd.DataFrame, date: str, reference: str | None = None
         except KeyError as exc:
             raise UsageError(f"--reference: {exc.args[0]}") from None
         tables.append(("cost_gap", f"Cost J of {reference} and each method's (J - J_ref) / "
-                       "J_ref (%): the same problem solved by each method; blank: a run "
-                       "failed", gap))
+                       "J_ref (%), each method's own optimum of its own formulation; blank: a "
+                       "run failed; infeasible: the converged runs whose motion breaks a "
+                       "constraint (it may cost less for that)", gap))
     for scenario in dict.fromkeys(df["scenario"]):
         caption = scenario_caption(scenario)
         tables.append((f"reproduction_{scenario}",

@@ -210,7 +210,9 @@ def environment_table(df: pd.DataFrame, date: str) -> pd.DataFrame:
 def cost_gap(df: pd.DataFrame, reference: str) -> pd.DataFrame:
     """Per scenario (rows): the cost J (eq. 31, the evaluator's) of the ``reference``
     method's run, then each other method's relative difference (J - J_ref) / J_ref in %
-    (negative: cheaper than the reference). NaN where either run did not converge.
+    (negative: cheaper than the reference). NaN where either run did not converge. The
+    last column, infeasible, names the converged runs (the reference's included) whose
+    motion the evaluator finds infeasible: a motion that breaks a constraint may cost less.
 
     Raises:
         KeyError: no run of ``reference`` in ``df`` (the message lists the methods).
@@ -224,4 +226,7 @@ def cost_gap(df: pd.DataFrame, reference: str) -> pd.DataFrame:
     table = pd.DataFrame({f"J {reference}": ref}, index=pd.Index(scenarios, name="scenario"))
     for m, J in costs.items():
         table[f"{m} (%)"] = 100.0 * (J - ref) / ref
+    bad = df[df["success"].fillna(False).astype(bool)
+             & df["feasible"].fillna(True).astype(bool).eq(False)]
+    table["infeasible"] = [", ".join(bad.loc[bad["scenario"] == s, "method"]) for s in scenarios]
     return table

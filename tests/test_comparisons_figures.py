@@ -35,3 +35,16 @@ def test_torque_panels_show_the_box_and_say_when_a_failed_run_leaves_them():
     assert any("failed run leaves the axes" in text.get_text() for text in ax.texts)
     locked = fig.axes[1]  # joint 2 is locked: no box drawn
     assert not [line for line in locked.lines if line.get_color() == "0.5"]
+
+
+def test_an_infeasible_run_is_named_in_the_legend_and_dotted():
+    """Converged runs whose motion breaks a constraint looked like feasible ones in the
+    overlays (only failed runs were marked)."""
+    from gaitbench.comparisons.figures import Run, _legend
+
+    bad = Run(None, True, "converged", "contact_A 430 > 8.55; contact_B 400 > 8.55")
+    assert _legend("pmp", bad) == "pmp (infeasible: contact_A 430 > 8.55)"
+    assert bad.style["ls"] == ":"
+    good, failed = Run(None, True, "converged"), Run(None, False, "max_iter")
+    assert (_legend("pmp", good), good.style["ls"]) == ("pmp", "-")
+    assert (_legend("pmp", failed), failed.style["ls"]) == ("pmp (failed: max_iter)", "--")

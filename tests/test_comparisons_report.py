@@ -262,13 +262,16 @@ def test_cost_gap_is_each_methods_cost_relative_to_the_reference(results, tmp_pa
     df = results.copy()
     df["cost"] = [costs[s, m] for s, m in zip(df["scenario"], df["method"], strict=True)]
     t = cost_gap(df, "A")
-    assert list(t.columns) == ["J A", "B (%)"]
+    assert list(t.columns) == ["J A", "B (%)", "infeasible"]
     assert t.loc["table1", "J A"] == 0.08
     assert t.loc["table1", "B (%)"] == pytest.approx(100 * (0.09 - 0.08) / 0.08)  # +12.5 %
     assert math.isnan(t.loc["table2", "B (%)"])  # B failed table2: no gap, though cheaper
+    assert list(t["infeasible"]) == ["", ""]
+    df.loc[(df["scenario"] == "table1") & (df["method"] == "A"), "feasible"] = False
+    assert list(cost_gap(df, "A")["infeasible"]) == ["A", ""]  # the reference's own too
     write_results(tmp_path, df)
     assert main(["report", str(tmp_path), "--reference", "A"]) == 0
-    assert "| table1 | 0.08 | 12.5 |" in capsys.readouterr().out
+    assert "| table1 | 0.08 | 12.5 | A |" in capsys.readouterr().out
     assert main(["report", str(tmp_path), "--reference", "Z"]) == 2
     assert "--reference: no run of method 'Z'" in capsys.readouterr().err
 
