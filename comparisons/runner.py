@@ -37,6 +37,7 @@ def _labels(methods: str | None, defaults: tuple[str, ...], err: TextIO) -> list
     labels = split_labels(methods if explicit else ",".join(defaults))
     have = set(available())
     out = []
+    built: list[tuple[MethodLabel, object]] = []
     for lab in labels:
         if lab.method not in have:
             msg = (f"method {lab.method!r} (label {lab.label!r}) is not available; "
@@ -47,7 +48,13 @@ def _labels(methods: str | None, defaults: tuple[str, ...], err: TextIO) -> list
             continue
         from .specs import build_options
 
-        build_options(lab)  # bad overrides stop here, before any run
+        opts = build_options(lab)  # bad overrides stop here, before any run
+        for other, other_opts in built:
+            if (other.label != lab.label and other.method == lab.method
+                    and other.guess_from == lab.guess_from and other_opts == opts):
+                raise UsageError(f"method labels {other.label!r} and {lab.label!r} are the "
+                                 "same run (the same method, options and guess); keep one")
+        built.append((lab, opts))
         out.append(lab)
     if not out:
         raise UsageError("no method to run")

@@ -366,7 +366,8 @@ def test_dask_local_cluster_on_loopback_gives_the_same_rows(fake, tmp_path):
     (["run", "table1", "--methods", "pmp-continuation:continuation_ds=-1"],
      "PMPOptions.continuation_ds must be > 0"),  # once unchecked when nodes was None
     # two spellings of one override: one row and one log would hold the later run only
-    (["run", "table1", "--methods", "fake:N=7,N=7 fake:N=7;N=7"], "would share one results"),
+    (["run", "table1", "--methods", "fake:N=7,N=7 fake:N=7;N=7"], "are the same run"),
+    (["run", "table1", "--methods", "fake:N=7,N=8 fake:N=8"], "are the same run"),
     (["sweep", "--method", "pmp"], "'collocation-paper', which a sweep does not run"),
     (["run", "table1", "--methods", "fake", "--executor", "dask", "--scheduler", "noport",
       "--out", "{tmp}"],
