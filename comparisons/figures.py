@@ -8,6 +8,7 @@ cost against runtime. Every curve is read from the MCAP logs the results table p
 
 from __future__ import annotations
 
+import textwrap
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TextIO
@@ -170,7 +171,8 @@ def stick_diagram(logs: dict[str, Run], scenario: str):
                 tail += f", infeasible ({name} {value:.2g})"
         if not run.success:
             tail = f"FAILED: {run.status}" + (f", {tail}" if tail else "")
-        ax.set_title(f"{method}\n{tail}", fontsize=9, color="k" if run.success else "C3")
+        ax.set_title(f"{method}\n{textwrap.fill(tail, TITLE_WIDTH)}", fontsize=9,
+                     color="k" if run.success else "C3")
         ax.set_xlabel("x (m)")
     axes[0, 0].set_ylabel("y (m)")
     fig.suptitle(f"{scenario}: swing step, {STICK_FRAMES} postures from toe-off (dark) to "
@@ -180,6 +182,10 @@ def stick_diagram(logs: dict[str, Run], scenario: str):
 
 
 MARKERS = ("o", "s", "^", "v", "D", "x", "P", "*")
+
+TITLE_WIDTH = 34
+"""Characters per line of a stick panel's title: longer verdicts wrap instead of running
+into the next panel's."""
 """One marker per method in the overlays, placed at staggered times: curves that coincide
 (collocation-paper and pmp agree to ~1e-5) still show every method."""
 
