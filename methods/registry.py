@@ -174,12 +174,17 @@ def _interrupts_kept(what: str):
         raise KeyboardInterrupt
 
     previous = signal.signal(signal.SIGINT, note)
+    why = f"interrupted during {what}; its result is discarded"
     try:
         yield
+    except Exception:  # an error the interrupt caused (or met) is not a failed run
+        if hit:
+            raise KeyboardInterrupt(why) from None
+        raise
     finally:
         signal.signal(signal.SIGINT, previous)
     if hit:
-        raise KeyboardInterrupt(f"interrupted during {what}; its result is discarded")
+        raise KeyboardInterrupt(why)
 
 
 def _plain(options: Any) -> dict[str, Any]:

@@ -519,6 +519,15 @@ def test_a_ctrl_c_that_the_solver_swallows_still_stops_the_run(monkeypatch):
         registry.solve(paper_problem("table1"), "swallow", FakeOptions())
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # put back
 
+    def turned_into_an_error(problem, options, guess):  # the interrupt as an exception
+        swallowing(problem, options, guess)
+        raise RuntimeError("KeyboardInterruptException")
+
+    monkeypatch.setitem(registry._REGISTRY, "swallow",
+                        registry.MethodSpec("swallow", FakeOptions, turned_into_an_error))
+    with pytest.raises(KeyboardInterrupt):  # not a failed result with status 'error'
+        registry.solve(paper_problem("table1"), "swallow", FakeOptions())
+
 
 def test_a_long_label_still_names_a_log_file_and_stays_apart():
     """A 94-character scenario name with a 300-character label gave a run without a log
