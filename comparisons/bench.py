@@ -38,6 +38,8 @@ def parse_list(text: str, conv, what: str) -> list:
         raise UsageError(f"{what}: cannot read {text!r} as a comma-separated list") from None
     if not items:
         raise UsageError(f"{what}: empty list")
+    if len(set(items)) != len(items):
+        raise UsageError(f"{what}: {text!r} names a value twice")
     return items
 
 

@@ -285,10 +285,16 @@ def read_results(directory: str | Path) -> pd.DataFrame:
         raise ResultsFileError(f"{path}: no {', '.join(missing)} column(s); every results "
                                "table has them")
     for col in REQUIRED:
-        empty = df[col].isna() | (df[col].astype("string").str.strip() == "").fillna(False)
+        text = df[col].astype("string")
+        empty = df[col].isna() | (text.str.strip() == "").fillna(False)
         if empty.any():
             i = int(np.flatnonzero(empty.to_numpy())[0])
             raise ResultsFileError(f"{path}: line {i + 2}: column {col} is empty")
+        padded = (text != text.str.strip()).fillna(False)
+        if padded.any():
+            i = int(np.flatnonzero(padded.to_numpy())[0])
+            raise ResultsFileError(f"{path}: line {i + 2}: column {col} = {text.iloc[i]!r} "
+                                   "has spaces around it")
     dup = df["run_id"].duplicated()
     if dup.any():
         raise ResultsFileError(f"{path}: run_id {df['run_id'][dup].iloc[0]!s} is on two rows; "

@@ -278,8 +278,9 @@ def sweep_command(args, stream: TextIO) -> int:
                        workers=args.jobs, executor=args.executor, scheduler=args.scheduler,
                        on_row=keep)
     except KeyboardInterrupt:
-        if partial.exists():
-            print(f"interrupted: the finished cells are in {partial}", file=stream)
+        if kept:  # this sweep's cells (an earlier sweep's partial file is not them)
+            print(f"interrupted: the {len(kept)} finished cell(s) are in {partial}",
+                  file=stream)
         raise
     df = with_provenance(df, base.name, args.method, started)
     tmp = out / ".sweep.csv.tmp"

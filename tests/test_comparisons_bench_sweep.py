@@ -244,7 +244,7 @@ def test_an_earlier_sweep_or_benchmark_is_not_replaced_unasked(stand_in, tmp_pat
     assert (tmp_path / "b" / "bench.csv").read_bytes() == earlier
 
 
-def test_an_interrupted_sweep_keeps_its_finished_cells(stand_in, tmp_path, monkeypatch):
+def test_an_interrupted_sweep_keeps_its_finished_cells(stand_in, tmp_path, monkeypatch, capsys):
     """Ctrl-C during the third cell: the two finished cells are in sweep.partial.csv, with
     the columns that say what produced them; no sweep.csv claims to be the whole grid."""
     calls = []
@@ -259,6 +259,7 @@ def test_an_interrupted_sweep_keeps_its_finished_cells(stand_in, tmp_path, monke
                         registry.MethodSpec("collocation", StandInOptions, interrupting))
     out = tmp_path / "s"
     assert _sweep(out) == 130
+    assert "the 2 finished cell(s) are in" in capsys.readouterr().out
     kept = pd.read_csv(out / "sweep.partial.csv", keep_default_na=False)
     assert len(kept) == 2 and kept["success"].all()
     assert {"scenario", "method", "date", "commit"} <= set(kept.columns)

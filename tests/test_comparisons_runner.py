@@ -265,6 +265,8 @@ def _twice(text: str) -> str:
     (lambda text: text.replace("table1__fake,table1,", "table1__fake,table2,", 1),
      r"line 3: scenario table2 x method fake is on two rows"),
     (lambda text: text.replace("table1__fake,", "   ,", 1), "line 2: column run_id is empty"),
+    (lambda text: text.replace("table1__fake,table1,", "table1__fake,table1 ,", 1),
+     "line 2: column scenario = 'table1 ' has spaces around it"),
 ])
 def test_a_damaged_results_table_is_refused_and_left_as_it_is(fake, tmp_path, capsys, damage,
                                                               expected):
@@ -368,6 +370,7 @@ def test_dask_local_cluster_on_loopback_gives_the_same_rows(fake, tmp_path):
     # two spellings of one override: one row and one log would hold the later run only
     (["run", "table1", "--methods", "fake:N=7,N=7 fake:N=7;N=7"], "are the same run"),
     (["run", "table1", "--methods", "fake:N=7,N=8 fake:N=8"], "are the same run"),
+    (["bench", "--sizes", "10,10"], "--sizes: '10,10' names a value twice"),
     (["sweep", "--method", "pmp"], "'collocation-paper', which a sweep does not run"),
     (["run", "table1", "--methods", "fake", "--executor", "dask", "--scheduler", "noport",
       "--out", "{tmp}"],
