@@ -16,7 +16,7 @@ import math
 import sys
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any, TextIO
+from typing import TYPE_CHECKING, Any, TextIO
 
 from .code_digest import label_digest
 from .errors import UsageError
@@ -25,6 +25,9 @@ from .jobs import Job, plan_jobs, run_job
 from .paths import output_dir
 from .results import frame, read_results, run_id, upsert, write_results
 from .specs import SPECS, MethodLabel, guess_chain, split_labels
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 
 def _labels(methods: str | None, defaults: tuple[str, ...], err: TextIO) -> list[MethodLabel]:
@@ -167,6 +170,28 @@ def finished_runs(finished, out: Path, digests: dict[str, str], wanted: set[str]
     return done, logs
 
 
+def _same_as_recorded(labels: list[MethodLabel], df: pd.DataFrame, out: Path) -> None:
+    """Refuse a label that builds the same run as another label already in the results
+    directory (``collocation-hard-hs:N=010`` beside ``...:N=10``): it would be solved
+    again as a second column of the same method. Labels in the table that no longer
+    parse are left alone."""
+    from .specs import build_options, parse_label
+
+    mine = {lab.label: (lab.method, lab.guess_from, build_options(lab)) for lab in labels}
+    for text in dict.fromkeys(df["method"].dropna().astype(str)) if len(df) else ():
+        if text in mine:
+            continue
+        try:
+            old = parse_label(text)
+            key = (old.method, old.guess_from, build_options(old))
+        except Exception:  # a label of older code: nothing to compare with
+            continue
+        for label, built in mine.items():
+            if built == key:
+                raise UsageError(f"method label {label!r} is the same run as {text!r}, "
+                                 f"already in {out}; use {text!r}")
+
+
 def run_suite(args, out_stream: TextIO | None = None, err: TextIO | None = None) -> int:
     """The ``gaitbench run`` command (args from cli); streams default to stdout/stderr."""
     out_stream = out_stream or sys.stdout
@@ -179,6 +204,7 @@ def run_suite(args, out_stream: TextIO | None = None, err: TextIO | None = None)
     dry = getattr(args, "dry_run", False)
     out = output_dir(args.out or Path("runs") / sel.name, "--out", create=not dry)
     df = read_results(out) if out.is_dir() else frame([])
+    _same_as_recorded(labels, df, out)
     finished = df if args.retry_failed is False else df[df["success"].fillna(False)]
     scen = [(ref, sc.name) for ref, sc in sel.scenarios]
     wanted = {run_id(name, lab.label) for _, name in scen for lab in labels}

@@ -541,3 +541,15 @@ def test_a_long_label_still_names_a_log_file_and_stays_apart():
     long = "collocation-hard-hs:" + "max_iter=60," * 24
     a, b = run_id("s" * 94, long + "tol=1e-8"), run_id("s" * 94, long + "tol=1e-9")
     assert len(a) == len(b) == MAX_RUN_ID and a != b
+
+
+def test_a_label_that_is_the_same_run_as_one_in_the_directory_is_refused(fake, tmp_path, capsys):
+    """'fake:N=010' beside an earlier 'fake:N=10' in the same directory was solved again as
+    a second, identical column."""
+    out = tmp_path / "r"
+    assert main(["run", "table1", "--methods", "fake:N=10", "--out", str(out)]) == 0
+    capsys.readouterr()
+    assert main(["run", "table1", "--methods", "fake:N=010", "--out", str(out)]) == EXIT_USAGE
+    assert "is the same run as 'fake:N=10', already in" in capsys.readouterr().err
+    assert main(["run", "table1", "--methods", "fake:N=10", "--out", str(out)]) == 0  # resumed
+    assert len(read_results(out)) == 1
