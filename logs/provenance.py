@@ -77,14 +77,18 @@ def checkout() -> tuple[Path, str] | None:
     installed from another commit than the working directory's is not labelled with it)."""
     for root, source in ((Path(__file__).resolve().parent.parent, "package"),
                          (Path.cwd(), "working directory")):
-        pyproject = root / "pyproject.toml"
-        try:
-            if (pyproject.is_file() and 'name = "gaitbench"' in pyproject.read_text()
-                    and (source == "package" or installed_copy_matches(root))):
-                return root, source
-        except OSError:
-            continue
+        if _is_checkout(root) and (source == "package" or installed_copy_matches(root)):
+            return root, source
     return None
+
+
+def _is_checkout(root: Path) -> bool:
+    """Whether ``root`` holds gaitbench's pyproject.toml."""
+    pyproject = root / "pyproject.toml"
+    try:
+        return pyproject.is_file() and 'name = "gaitbench"' in pyproject.read_text()
+    except OSError:
+        return False
 
 
 @functools.cache
@@ -108,12 +112,8 @@ def git_commit() -> str | None:
 
 def _no_commit_reason() -> str | None:
     """Why ``git_commit()`` is None when the working directory is a gaitbench checkout."""
-    pyproject = Path.cwd() / "pyproject.toml"
-    try:
-        if pyproject.is_file() and 'name = "gaitbench"' in pyproject.read_text():
-            return "none: the installed copy differs from the working directory's checkout"
-    except OSError:
-        pass
+    if _is_checkout(Path.cwd()):
+        return "none: the installed copy differs from the working directory's checkout"
     return None
 
 
