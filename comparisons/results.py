@@ -243,7 +243,8 @@ def read_results(directory: str | Path) -> pd.DataFrame:
         FileNotFoundError: ``directory`` does not exist.
         ResultsFileError: the file is empty, not UTF-8 text, lacks run_id, has a row cut
             short or a value of the wrong type (named by file, row and column), lacks a
-            ``REQUIRED`` column or a value in one, or holds a run_id twice.
+            ``REQUIRED`` column or a value in one (or has one padded with spaces), or holds
+            a run_id or a scenario x method twice.
     """
     directory = Path(directory)
     if not directory.is_dir():

@@ -30,6 +30,22 @@ if TYPE_CHECKING:
     import pandas as pd
 
 
+def _run_key(lab: MethodLabel) -> tuple:
+    """What makes two labels the same run: method, built options and guess label.
+
+    Raises:
+        MethodError: the label's overrides do not build its options.
+    """
+    from .specs import build_options
+
+    return lab.method, lab.guess_from, build_options(lab)
+
+
+def _same_run(key: tuple, others: list[tuple[tuple, str]], label: str) -> str | None:
+    """The first of ``others`` (run key, label) with ``key`` under another label."""
+    return next((text for k, text in others if k == key and text != label), None)
+
+
 def _labels(methods: str | None, defaults: tuple[str, ...], err: TextIO) -> list[MethodLabel]:
     """Labels to run; a default label whose method is not installed is skipped with a note,
     an explicitly requested one is an error."""
@@ -40,7 +56,7 @@ def _labels(methods: str | None, defaults: tuple[str, ...], err: TextIO) -> list
     labels = split_labels(methods if explicit else ",".join(defaults))
     have = set(available())
     out = []
-    built: list[tuple[MethodLabel, object]] = []
+    seen: list[tuple[tuple, str]] = []  # (run key, label); keys hold dicts, so no dict
     for lab in labels:
         if lab.method not in have:
             msg = (f"method {lab.method!r} (label {lab.label!r}) is not available; "
@@ -49,15 +65,12 @@ def _labels(methods: str | None, defaults: tuple[str, ...], err: TextIO) -> list
                 raise MethodError(msg)
             print(f"gaitbench: note: {msg}; skipped", file=err)
             continue
-        from .specs import build_options
-
-        opts = build_options(lab)  # bad overrides stop here, before any run
-        for other, other_opts in built:
-            if (other.label != lab.label and other.method == lab.method
-                    and other.guess_from == lab.guess_from and other_opts == opts):
-                raise UsageError(f"method labels {other.label!r} and {lab.label!r} are the "
-                                 "same run (the same method, options and guess); keep one")
-        built.append((lab, opts))
+        key = _run_key(lab)  # bad overrides stop here, before any run
+        same = _same_run(key, seen, lab.label)
+        if same:
+            raise UsageError(f"method labels {same!r} and {lab.label!r} are the same run "
+                             "(the same method, options and guess); keep one")
+        seen.append((key, lab.label))
         out.append(lab)
     if not out:
         raise UsageError("no method to run")
@@ -175,21 +188,18 @@ def _same_as_recorded(labels: list[MethodLabel], df: pd.DataFrame, out: Path) ->
     directory (``collocation-hard-hs:N=010`` beside ``...:N=10``): it would be solved
     again as a second column of the same method. Labels in the table that no longer
     parse are left alone."""
-    from .specs import build_options, parse_label
+    from .specs import parse_label
 
-    mine = {lab.label: (lab.method, lab.guess_from, build_options(lab)) for lab in labels}
+    mine = [(_run_key(lab), lab.label) for lab in labels]
     for text in dict.fromkeys(df["method"].dropna().astype(str)) if len(df) else ():
-        if text in mine:
-            continue
         try:
-            old = parse_label(text)
-            key = (old.method, old.guess_from, build_options(old))
+            key = _run_key(parse_label(text))
         except Exception:  # a label of older code: nothing to compare with
             continue
-        for label, built in mine.items():
-            if built == key:
-                raise UsageError(f"method label {label!r} is the same run as {text!r}, "
-                                 f"already in {out}; use {text!r}")
+        same = _same_run(key, mine, text)
+        if same:
+            raise UsageError(f"method label {same!r} is the same run as {text!r}, "
+                             f"already in {out}; use {text!r}")
 
 
 def run_suite(args, out_stream: TextIO | None = None, err: TextIO | None = None) -> int:
