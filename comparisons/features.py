@@ -43,7 +43,7 @@ from gaitbench.problems.model import full_model
 
 from .errors import UsageError
 from .paths import row_log
-from .results import read_results
+from .results import fill_from_logs, read_results
 from .tables import canonical_order
 
 
@@ -209,7 +209,8 @@ def feature_table(directory: str | Path, stream: TextIO | None = None) -> pd.Dat
     says, method, success, feasible, measured, holds. A row whose log file is gone is left
     out and said so on ``stream``; a damaged log raises ``LogError``."""
     directory = Path(directory)
-    df = canonical_order(read_results(directory))  # the methods in the report's order
+    # the methods in the report's order; an older table's verdicts from its logs
+    df = canonical_order(fill_from_logs(read_results(directory), directory))
     motions: dict[int, Motion | None] = {}
     rows = []
     for f in FEATURES:

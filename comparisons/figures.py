@@ -18,7 +18,7 @@ import pandas as pd
 
 from .errors import UsageError
 from .paths import note_other_files, output_dir, row_log
-from .results import read_results
+from .results import fill_from_logs, read_results
 from .tables import canonical_order
 
 STICK_FRAMES = 7
@@ -320,7 +320,7 @@ def plot_command(directory: str, out: str | None, stream: TextIO) -> int:
     df = read_results(d)
     if df.empty:
         raise UsageError(f"{directory}: no results.csv with results (run 'gaitbench run' first)")
-    df = canonical_order(df)
+    df = fill_from_logs(canonical_order(df), d)  # an older table's verdicts from its logs
     target = output_dir(out, "--out") if out else output_dir(d / "figures", "figure directory")
     written: list[Path] = []
     for scenario, rows in df.groupby("scenario", sort=False):

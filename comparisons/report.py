@@ -11,9 +11,9 @@ import pandas as pd
 from gaitbench.problems import PAPER_SCENARIOS, get_scenario
 
 from .errors import UsageError
-from .paths import note_other_files, output_dir, row_log
+from .paths import note_other_files, output_dir
 from .render import to_latex, to_markdown
-from .results import CSV_NAME, read_results
+from .results import CSV_NAME, fill_from_logs, read_results
 from .tables import (
     SHIFTS,
     canonical_order,
@@ -134,42 +134,6 @@ def render(tables: list[tuple[str, str, pd.DataFrame]], fmt: str) -> str:
                          f"{to_latex(table, caption=title, label=f'tab:{key}', default=default)}"
                          "\n")
     return "\n".join(parts)
-
-
-def fill_from_logs(df: pd.DataFrame, directory: str | Path) -> pd.DataFrame:
-    """``df`` with worst_constraint, feasible and failed_checks filled in from each run's
-    log where they are missing (a table written before the columns existed); rows without
-    a readable log stay as they are."""
-    from gaitbench.logs import LogError, read
-    from gaitbench.problems.evaluator import worst_family
-
-    from .results import failed_checks
-
-    df = df.copy()
-    # a feasible row failed no check: its empty cell reads back as NA, with no log needed
-    known_ok = df["feasible"].fillna(False).astype(bool) & df["failed_checks"].isna()
-    df.loc[known_ok, "failed_checks"] = ""
-    for i, row in df.iterrows():
-        missing = (pd.isna(row["worst_constraint"]) or pd.isna(row["feasible"])
-                   or pd.isna(row["failed_checks"]))
-        path = row_log(directory, row)
-        if not missing or path is None:
-            continue
-        try:
-            record = read(path).metadata["evaluation"]
-            families = record["violations"]
-        except (LogError, KeyError, OSError, TypeError):
-            continue
-        if not isinstance(families, dict):
-            continue
-        if pd.isna(row["worst_constraint"]):
-            df.loc[i, "worst_constraint"] = worst_family(families)
-        checks = failed_checks(families, record.get("dyn_consistency"))
-        if pd.isna(row["feasible"]):
-            df.loc[i, "feasible"] = not checks
-        if pd.isna(row["failed_checks"]):
-            df.loc[i, "failed_checks"] = checks
-    return df
 
 
 def runs_date(df: pd.DataFrame, path: Path) -> str:

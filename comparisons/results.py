@@ -24,6 +24,7 @@ import pandas as pd
 from gaitbench.problems.evaluator import infeasibilities, worst_family
 
 from .errors import ResultsFileError
+from .paths import row_log
 
 COLUMNS: dict[str, str] = {
     "run_id": "string",
@@ -352,3 +353,36 @@ def upsert(df: pd.DataFrame, rows: list[dict[str, Any]]) -> pd.DataFrame:
     if keep.empty:
         return new
     return typed(pd.concat([keep, new], ignore_index=True))
+
+
+def fill_from_logs(df: pd.DataFrame, directory: str | Path) -> pd.DataFrame:
+    """``df`` with worst_constraint, feasible and failed_checks filled in from each run's
+    log where they are missing (a table written before the columns existed); rows without
+    a readable log stay as they are."""
+    from gaitbench.logs import LogError, read
+
+    df = df.copy()
+    # a feasible row failed no check: its empty cell reads back as NA, with no log needed
+    known_ok = df["feasible"].fillna(False).astype(bool) & df["failed_checks"].isna()
+    df.loc[known_ok, "failed_checks"] = ""
+    for i, row in df.iterrows():
+        missing = (pd.isna(row["worst_constraint"]) or pd.isna(row["feasible"])
+                   or pd.isna(row["failed_checks"]))
+        path = row_log(directory, row)
+        if not missing or path is None:
+            continue
+        try:
+            record = read(path).metadata["evaluation"]
+            families = record["violations"]
+        except (LogError, KeyError, OSError, TypeError):
+            continue
+        if not isinstance(families, dict):
+            continue
+        if pd.isna(row["worst_constraint"]):
+            df.loc[i, "worst_constraint"] = worst_family(families)
+        checks = failed_checks(families, record.get("dyn_consistency"))
+        if pd.isna(row["feasible"]):
+            df.loc[i, "feasible"] = not checks
+        if pd.isna(row["failed_checks"]):
+            df.loc[i, "failed_checks"] = checks
+    return df

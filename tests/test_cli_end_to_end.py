@@ -12,8 +12,7 @@ import pandas as pd
 import pytest
 
 from gaitbench.comparisons.cli import main
-from gaitbench.comparisons.report import fill_from_logs
-from gaitbench.comparisons.results import failed_checks, read_results
+from gaitbench.comparisons.results import failed_checks, fill_from_logs, read_results
 from gaitbench.methods import available
 from gaitbench.problems import Problem, load_scenario
 

@@ -59,6 +59,7 @@ def test_every_statement_names_a_paper_scenario():
 def test_features_of_a_run_are_measured_on_its_log(tmp_path, capsys):
     """The smoke suite's Table I run: the stance-ankle statement's share is the log's."""
     from gaitbench.comparisons.cli import main
+    from gaitbench.comparisons.results import read_results
     from gaitbench.logs.reader import read
 
     out = tmp_path / "smoke"
@@ -72,11 +73,14 @@ def test_features_of_a_run_are_measured_on_its_log(tmp_path, capsys):
     capsys.readouterr()
     assert main(["features", str(out)]) == 0
     assert "**table1**, 5.1.1, Fig. 7" in capsys.readouterr().out
-    csv = out / "results.csv"  # a table from before the feasible column: no verdict, no crash
+    csv = out / "results.csv"  # a table from before the verdict columns: read from the log
     kept = csv.read_text()
-    pd.read_csv(csv, dtype=str, keep_default_na=False).drop(columns=["feasible"]).to_csv(
-        csv, index=False)
-    assert ft.feature_table(out)["feasible"].isna().all()
+    verdict = read_results(out)["feasible"].tolist()
+    assert all(isinstance(v, bool) for v in verdict)
+    pd.read_csv(csv, dtype=str, keep_default_na=False).drop(
+        columns=["feasible", "failed_checks"]).to_csv(csv, index=False)
+    assert read_results(out)["feasible"].isna().all()
+    assert set(ft.feature_table(out)["feasible"]) == set(verdict)
     csv.write_text(kept)
 
     log = next((out / "logs").glob("*.mcap"))

@@ -190,7 +190,7 @@ def test_a_failed_run_is_never_bold_as_best(results, tmp_path, capsys):
 def test_the_feasible_column_is_filled_from_the_log_of_an_older_table(tmp_path, monkeypatch):
     """A results.csv written before the column existed gets feasible from the run's
     logged evaluation (the same rule as a new row: FEASIBILITY_TOL)."""
-    from gaitbench.comparisons.report import fill_from_logs
+    from gaitbench.comparisons.results import fill_from_logs
     from gaitbench.problems.evaluator import DYNAMICS_TOL, FEASIBILITY_TOL, feasible
 
     ok = {k: 0.5 * v for k, v in FEASIBILITY_TOL.items()}
