@@ -39,13 +39,42 @@ def _local(fn: Callable, items: Sequence, workers: int) -> Iterator[Any]:
 
     # fork: workers inherit the imported model and registered methods (no re-import cost)
     ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else None
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
+                               initializer=_ignore_sigint)
     try:
         futures = [pool.submit(fn, item) for item in items]
         for fut in as_completed(futures):
             yield fut.result()
+    except BaseException:  # Ctrl-C, an error, or the consumer stopped: end the workers now
+        _stop_workers(pool)
+        raise
     finally:
         pool.shutdown(wait=False, cancel_futures=True)
+
+
+def _ignore_sigint() -> None:
+    """Worker initializer. Ctrl-C reaches every process of the terminal's group: a worker
+    that took it printed a traceback, and one inside a solve finished the solve first. The
+    main process ends the workers instead (``_stop_workers``)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _stop_workers(pool, grace_s: float = 2.0) -> None:
+    """Cancel the queued items and end the worker processes: SIGTERM, then SIGKILL for
+    any still alive after ``grace_s``. A running item's output is lost (never written
+    half: logs and the results table are renamed into place whole)."""
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for proc in procs:
+        if proc.is_alive():
+            proc.terminate()
+    for proc in procs:
+        proc.join(grace_s)
+        if proc.is_alive():
+            proc.kill()
+            proc.join(grace_s)
 
 
 def _dask(fn: Callable, items: Sequence, scheduler: str | None, workers: int) -> Iterator[Any]:

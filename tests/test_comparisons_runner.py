@@ -553,3 +553,37 @@ def test_a_label_that_is_the_same_run_as_one_in_the_directory_is_refused(fake, t
     assert "is the same run as 'fake:N=10', already in" in capsys.readouterr().err
     assert main(["run", "table1", "--methods", "fake:N=10", "--out", str(out)]) == 0  # resumed
     assert len(read_results(out)) == 1
+
+
+def _nap(x: int) -> int:
+    """A work item: 0 returns at once, the others take a minute."""
+    import time
+
+    if x:
+        time.sleep(60)
+    return x
+
+
+def _sigint_disposition(_: int) -> str:
+    import signal
+
+    return str(signal.getsignal(signal.SIGINT))
+
+
+def test_a_stopped_parallel_run_ends_its_workers_at_once():
+    """Ctrl-C (or an error) in the main process ends the local workers: before, the run
+    waited for each running solve and every idle worker printed a KeyboardInterrupt
+    traceback. The workers ignore SIGINT themselves; the main process ends them."""
+    import multiprocessing
+    import signal
+    import time
+
+    from gaitbench.comparisons.executors import stream
+
+    assert list(stream(_sigint_disposition, [0, 1], workers=2)) == [str(signal.SIG_IGN)] * 2
+    items = stream(_nap, [0, 1, 2], workers=2)
+    assert next(items) == 0
+    start = time.monotonic()
+    items.close()  # what a KeyboardInterrupt in the consuming loop does to the generator
+    assert time.monotonic() - start < 10.0
+    assert not [p for p in multiprocessing.active_children() if p.is_alive()]
