@@ -68,7 +68,7 @@ class PaperReference:
 class Penalty:
     """Exact penalty of eq. (32): J_r = J + r/2 int h+' D_h h+ dt, h+ = max(0, h + b)."""
 
-    r: float = 1.0e4
+    r: float = 1.0e5
     """Penalty multiplier r."""
     b_clearance_m: float = 0.0
     """Margin b_i of the clearance/obstacle constraints (m)."""

@@ -161,3 +161,32 @@ def test_problem_of_a_name_says_to_load_the_scenario():
 
     with pytest.raises(TypeError, match=r"get_scenario\('table1'\) loads one"):
         Problem("table1")
+
+
+def test_a_field_a_user_file_omits_takes_the_value_all_paper_scenarios_state(tmp_path):
+    """The module's promise: defaults are the paper files' values. Penalty.r defaulted to
+    1e4 against the files' 1e5 (README walkthrough audit, 2026-12-21), so a user's copy
+    without [penalty] was solved with a tenth of the paper scenarios' penalty."""
+    path = tmp_path / "mine.toml"
+    path.write_text('schema = 1\nname = "mine"\n[step]\nlength_m = 0.45\nduration_s = 0.36\n'
+                    "dq1_initial = -1.4\ndq1_final = -1.4\nmean_speed_kmh = 3.5\n")
+    mine = load_scenario(path)
+    papers = [get_scenario(n) for n in PAPER_SCENARIOS]
+
+    def leaves(x, prefix=""):
+        if dataclasses.is_dataclass(x):
+            for f in dataclasses.fields(x):
+                yield from leaves(getattr(x, f.name), f"{prefix}.{f.name}")
+        else:
+            yield prefix, x
+
+    shared = [dict(leaves(s)) for s in papers]
+    checked = []
+    for key, value in leaves(mine):
+        if key.startswith(".paper.") or key in (".name", ".title", ".source"):
+            continue
+        theirs = {repr(s[key]) for s in shared}
+        if len(theirs) == 1:  # every paper scenario states the same value
+            assert repr(value) == theirs.pop(), key
+            checked.append(key)
+    assert ".penalty.r" in checked and ".torque_max" in checked and len(checked) >= 10
