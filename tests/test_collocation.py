@@ -400,6 +400,9 @@ def test_a_failed_warm_attempt_is_not_solved_again_as_the_homotopys_direct_step(
     logged = [int(entry.split()[-2]) for entry in log if entry.endswith(" it")]
     assert res.stats["iterations"] == sum(logged)
     assert len(res.history) == res.stats["iterations"] + len(logged)
+    assert res.stats["homotopy_s_reached"] == float("inf")  # no step of the walk solved,
+    assert "the homotopy solved no step" in res.message  # said in words, not 's = inf'
+    assert "s = inf" not in res.message
 
 
 def test_walks_in_step_length_and_obstacle_height_reuse_each_solution():

@@ -328,8 +328,9 @@ def homotopy(problem: Problem, options: CollocationOptions, guess: SolveResult |
                   extra_solve_s=pre_s, extra_history=pre_hist)
     res.stats.update(homotopy="; ".join(log), homotopy_s_reached=float(reached))
     if not res.success:
-        res = replace(res, message=f"{res.message}; homotopy solved down to s = {reached:g}"
-                      f" ({'; '.join(log)})")
+        walk = (f"homotopy solved down to s = {reached:g}" if math.isfinite(reached)
+                else "the homotopy solved no step")
+        res = replace(res, message=f"{res.message}; {walk} ({'; '.join(log)})")
     return res
 
 
