@@ -521,12 +521,19 @@ def get_scenario(name_or_path: str | Path) -> Scenario:
     """A bundled scenario by name, or a scenario file by path.
 
     Raises:
-        ScenarioError: as ``load_scenario``; or the file takes a paper scenario's name with
+        ScenarioError: as ``load_scenario``; a bare word that is neither a paper scenario
+            nor a file (with the nearest paper name); or the file takes a paper scenario's name with
             other data (reports would put the paper's table beside it, and its runs would
             replace the paper scenario's).
     """
-    if str(name_or_path) in PAPER_SCENARIOS:
-        return paper_scenario(str(name_or_path))
+    word = str(name_or_path)
+    if word in PAPER_SCENARIOS:
+        return paper_scenario(word)
+    if not Path(word).exists() and Path(word).suffix != ".toml" and "/" not in word:
+        near = difflib.get_close_matches(word, PAPER_SCENARIOS, n=1)
+        hint = f"; did you mean {near[0]!r}?" if near else ""
+        raise ScenarioError(f"{word}: neither a paper scenario ({', '.join(PAPER_SCENARIOS)})"
+                            f" nor a scenario file{hint}")
     sc = load_scenario(name_or_path)
     if sc.name in PAPER_SCENARIOS and sc.digest() != paper_scenario(sc.name).digest():
         raise ScenarioError(

@@ -56,6 +56,14 @@ def test_bad_scenario_is_one_line_and_exit_2(tmp_path, capsys, content, expected
     assert err.count("\n") == 1 and expected in err and "Traceback" not in err
 
 
+def test_a_mistyped_paper_name_is_named_as_such_with_the_nearest_one(capsys):
+    """'tabel1' said 'cannot read scenario file (No such file or directory)'."""
+    assert main(["scenarios", "show", "tabel1"]) == EXIT_USAGE
+    err = capsys.readouterr().err
+    assert "neither a paper scenario" in err and "did you mean 'table1'?" in err
+    assert err.count("\n") == 1
+
+
 def test_every_subcommand_has_help_with_examples(capsys):
     for cmd in ("scenarios", "run", "report", "plot", "bench", "sweep", "inspect"):
         with pytest.raises(SystemExit) as exc:
