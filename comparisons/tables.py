@@ -201,7 +201,12 @@ def environment_table(df: pd.DataFrame, date: str) -> pd.DataFrame:
     items = []
     for key in ("cpu", "versions", "commit"):
         values = sorted(set(df[key].dropna().astype(str))) if key in df else []
-        items.append((key, "; ".join(values) if values else "unknown"))
+        text = "; ".join(values) if values else "unknown"
+        lacking = int(df[key].isna().sum()) if key in df else len(df)
+        if key == "commit" and lacking:  # each log's run record says why it has none
+            text = (f"{text}; " if values else "") + (
+                f"{lacking} run(s) without one (the log's git_commit_source says why)")
+        items.append((key, text))
     items.append(("date", date))
     items.append(("runs", str(len(df))))
     return pd.DataFrame(items, columns=["item", "value"]).set_index("item")

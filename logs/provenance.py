@@ -110,11 +110,14 @@ def git_commit() -> str | None:
     return head.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")
 
 
-def _no_commit_reason() -> str | None:
-    """Why ``git_commit()`` is None when the working directory is a gaitbench checkout."""
+def _no_commit_reason() -> str:
+    """Why ``git_commit()`` is None."""
+    if checkout() is not None:
+        return "none: the checkout is not a git repository (or git is not available)"
     if _is_checkout(Path.cwd()):
         return "none: the installed copy differs from the working directory's checkout"
-    return None
+    return ("none: an installed copy, run outside a gaitbench checkout (run from the "
+            "checkout it was installed from to record its commit)")
 
 
 @functools.cache

@@ -315,3 +315,14 @@ def test_report_output_that_is_a_directory_is_refused(results, tmp_path, capsys)
     (tmp_path / "figures").write_text("not a directory")
     assert main(["plot", str(tmp_path)]) == 2
     assert "exists and is not a directory" in capsys.readouterr().err
+
+
+def test_runs_without_a_commit_are_counted_and_pointed_to_their_logs():
+    from gaitbench.comparisons.tables import environment_table
+
+    df = pd.DataFrame({"cpu": ["x", "x"], "versions": ["v", "v"],
+                       "commit": pd.array(["abc1234", None], dtype="string")})
+    row = environment_table(df, "today").loc["commit", "value"]
+    assert row == "abc1234; 1 run(s) without one (the log's git_commit_source says why)"
+    none = environment_table(df.assign(commit=pd.NA), "today").loc["commit", "value"]
+    assert none.startswith("2 run(s) without one")

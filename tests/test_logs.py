@@ -487,3 +487,17 @@ def test_the_run_record_names_the_numerical_packages_that_computed_it(tmp_path):
     run = provenance()
     for pkg in ("numpy", "scipy", "pandas"):
         assert run[f"{pkg}_version"] == importlib.metadata.version(pkg)
+
+
+def test_a_log_without_a_commit_always_says_why(tmp_path, monkeypatch):
+    """Run from outside any checkout, an installed copy logged git_commit_source '-' too,
+    and the report said only 'commit unknown' (README walkthrough audit, 2026-12-21)."""
+    from gaitbench.logs import provenance
+
+    monkeypatch.setattr(provenance, "checkout", lambda: None)
+    monkeypatch.chdir(tmp_path)  # no pyproject.toml here
+    assert "outside a gaitbench checkout" in provenance._no_commit_reason()
+    (tmp_path / "pyproject.toml").write_text('[project]\nname = "gaitbench"\n')
+    assert "differs from the working directory's checkout" in provenance._no_commit_reason()
+    monkeypatch.setattr(provenance, "checkout", lambda: (tmp_path, "package"))
+    assert "not a git repository" in provenance._no_commit_reason()
