@@ -1,10 +1,10 @@
 """``gaitbench``: run comparison suites and turn their logs into tables and figures.
 
 Every sub-command documents itself (``gaitbench CMD --help``). Exit codes a script can rely
-on: 0 success; 1 some runs failed (``run``), or results without a run that ``features``
-can measure; 2 bad input (unknown suite, scenario or method, malformed file, a directory
-without results for ``report``, ``plot`` or ``features``; one line on stderr, no
-traceback); 130 Ctrl-C.
+on: 0 success; 1 some runs failed (``run``) or cells (``sweep``), or results without a
+run that ``features`` can measure; 2 bad input (unknown suite, scenario or method,
+malformed file, a directory without results for ``report``, ``plot`` or ``features``; one
+line on stderr, no traceback); 130 Ctrl-C.
 """
 
 from __future__ import annotations
@@ -74,7 +74,8 @@ def _add_run(sub) -> None:
         "run", help="run a suite (default: paper) or scenario files x methods",
         formatter_class=_formatter,
         description="Solve every scenario x method of a suite, write one MCAP log per run and "
-        "one row per run to DIR/results.csv (and results.parquet). Finished runs are skipped, "
+        "one row per run to DIR/results.csv (and results.parquet when pyarrow is installed). "
+        "Finished runs are skipped, "
         "so an interrupted suite resumes where it stopped; a failing run is a row. A run is "
         "done again when its scenario has changed since (edited file), when the code or package "
         "versions it depends on have (its problem, method and guess's method), or when its log "
@@ -90,7 +91,8 @@ def _add_run(sub) -> None:
     p.add_argument("targets", nargs="*", metavar="SUITE|SCENARIO",
                    help="one suite name, or paper scenario names / TOML files (default: paper)")
     p.add_argument("--methods", help="comma-separated method labels (default: the suite's)")
-    p.add_argument("--out", help="output directory (default: runs/<suite>/)")
+    p.add_argument("--out", help="output directory (default: runs/<suite>/, and "
+                   "runs/custom/ for scenarios named one by one)")
     p.add_argument("--jobs", type=int, default=1, help="local worker processes (default 1)")
     p.add_argument("--executor", choices=["local", "dask"], default="local",
                    help="local processes (default) or a Dask cluster")
