@@ -16,13 +16,14 @@ commit of the run.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import TextIO
 
 import numpy as np
 import pandas as pd
 
 from .errors import UsageError
-from .paths import check_outputs, output_dir, remove_outputs
+from .paths import check_outputs, directory_lock, output_dir, remove_outputs
 from .render import to_markdown
 from .specs import MethodLabel, build_options
 
@@ -139,8 +140,6 @@ def bench_command(args, stream: TextIO) -> int:
     """The ``gaitbench bench`` command."""
     from gaitbench.problems import Problem, get_scenario
 
-    from .figures import save
-
     sizes = parse_list(args.sizes, int, "--sizes")
     schemes = parse_list(args.schemes, str, "--schemes")
     problem = Problem(get_scenario(args.scenario))
@@ -148,7 +147,16 @@ def bench_command(args, stream: TextIO) -> int:
         for N in sizes:
             build_options(_label(args.formulation, scheme, N))
     out = output_dir(args.out, "--out")
-    check_outputs(out, OUTPUTS, args.overwrite)
+    with directory_lock(out):  # one writing command per directory
+        check_outputs(out, OUTPUTS, args.overwrite)
+        return _bench_in(args, problem, sizes, schemes, out, stream)
+
+
+def _bench_in(args, problem, sizes: list[int], schemes: list[str], out: Path,
+              stream: TextIO) -> int:
+    """``bench_command`` once its directory is held and checked."""
+    from .figures import save
+
     stamp = provenance(problem.name, args.formulation)  # the commit and time it started at
     df = run_bench(problem, sizes, schemes, args.formulation, stream)
     ok = df[df["success"]]

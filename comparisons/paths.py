@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
+import os
+from collections.abc import Iterator
 from pathlib import Path
 
 import pandas as pd
@@ -72,3 +75,46 @@ def note_other_files(target: Path, written, stream, suffixes=(".csv", ".png", ".
         shown = ", ".join(other[:6]) + (f" and {len(other) - 6} more" if len(other) > 6 else "")
         print(f"note: {target} also holds {len(other)} file(s) this command did not write "
               f"(kept): {shown}", file=stream)
+
+
+LOCK_NAME = ".gaitbench.lock"
+"""The file of a directory that a writing command holds locked (``directory_lock``)."""
+
+
+@contextlib.contextmanager
+def directory_lock(directory: Path) -> Iterator[None]:
+    """Hold ``directory`` for one writing command: a second command on it is refused at
+    once instead of both rewriting its tables (each reads a table once and writes it whole,
+    so the later writer dropped the other's finished rows; crash audit, 2026-12-21). The
+    lock is the operating system's (``flock``), so a killed command leaves none behind;
+    where ``fcntl`` is missing (Windows) nothing is locked.
+
+    Raises:
+        UsageError: another process holds the directory (its pid named when known).
+    """
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX
+        yield
+        return
+    path = directory / LOCK_NAME
+    with open(path, "a+") as handle:
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            handle.seek(0)
+            pid = handle.read().strip()
+            raise UsageError(
+                f"{directory}: another gaitbench command is writing here"
+                + (f" (pid {pid})" if pid else "")
+                + "; wait for it to end, or choose another --out") from None
+        handle.seek(0)
+        handle.truncate()
+        handle.write(f"{os.getpid()}\n")
+        handle.flush()
+        try:
+            yield
+        finally:
+            handle.seek(0)
+            handle.truncate()
+            fcntl.flock(handle, fcntl.LOCK_UN)

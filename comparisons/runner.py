@@ -8,10 +8,12 @@ that of the scenario now selected, the digest of the code that computed it
 equals that of the code now installed, and its MCAP log, when it names one, is there and
 reads back; otherwise the run is done again and says why. Jobs run in this process
 (--jobs 1), in local worker processes (--jobs N) or on a Dask cluster (--executor dask).
+One command writes a directory at a time (``paths.directory_lock``).
 """
 
 from __future__ import annotations
 
+import contextlib
 import math
 import sys
 from collections.abc import Callable
@@ -22,7 +24,7 @@ from .code_digest import label_digest
 from .errors import UsageError
 from .executors import check, stream
 from .jobs import Job, plan_jobs, run_job
-from .paths import output_dir
+from .paths import directory_lock, output_dir
 from .results import frame, read_results, run_id, upsert, write_results
 from .specs import SPECS, MethodLabel, guess_chain, split_labels
 
@@ -213,6 +215,15 @@ def run_suite(args, out_stream: TextIO | None = None, err: TextIO | None = None)
     labels = _labels(args.methods, sel.methods, err)
     dry = getattr(args, "dry_run", False)
     out = output_dir(args.out or Path("runs") / sel.name, "--out", create=not dry)
+    with contextlib.ExitStack() as held:
+        if not dry:  # one writing command per directory; a dry run only reads
+            held.enter_context(directory_lock(out))
+        return _run_in(args, sel, labels, out, dry, out_stream)
+
+
+def _run_in(args, sel, labels: list[MethodLabel], out: Path, dry: bool,
+            out_stream: TextIO) -> int:
+    """``run_suite`` once its directory is held."""
     df = read_results(out) if out.is_dir() else frame([])
     _same_as_recorded(labels, df, out)
     finished = df if args.retry_failed is False else df[df["success"].fillna(False)]

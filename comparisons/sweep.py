@@ -16,6 +16,7 @@ import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import TextIO
 
 import numpy as np
@@ -27,7 +28,7 @@ from .environment import stamp
 from .errors import UsageError
 from .executors import check
 from .executors import stream as run_stream
-from .paths import check_outputs, output_dir, remove_outputs
+from .paths import check_outputs, directory_lock, output_dir, remove_outputs
 from .specs import build_options, parse_label
 
 MAX_COUNT = 1000
@@ -251,8 +252,6 @@ def sweep_command(args, stream: TextIO) -> int:
     """The ``gaitbench sweep`` command."""
     from gaitbench.problems import get_scenario
 
-    from .figures import save
-
     lengths = parse_range(args.lengths, "--lengths")
     durations = parse_range(args.durations, "--durations")
     if (lengths <= 0).any() or (durations <= 0).any():
@@ -263,7 +262,15 @@ def sweep_command(args, stream: TextIO) -> int:
     check_label(args.method)
     check(args.jobs, args.executor, args.scheduler)
     out = output_dir(args.out, "--out")
-    check_outputs(out, OUTPUTS, args.overwrite)
+    with directory_lock(out):  # one writing command per directory
+        check_outputs(out, OUTPUTS, args.overwrite)
+        return _sweep_in(args, base, lengths, durations, out, stream)
+
+
+def _sweep_in(args, base, lengths, durations, out: Path, stream: TextIO) -> int:
+    """``sweep_command`` once its directory is held and checked."""
+    from .figures import save
+
     started = stamp()
     partial = out / "sweep.partial.csv"
     kept: list[dict] = []

@@ -8,6 +8,7 @@ tests check the suite machinery, not any solver.
 from __future__ import annotations
 
 import io
+import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -587,3 +588,26 @@ def test_a_stopped_parallel_run_ends_its_workers_at_once():
     items.close()  # what a KeyboardInterrupt in the consuming loop does to the generator
     assert time.monotonic() - start < 10.0
     assert not [p for p in multiprocessing.active_children() if p.is_alive()]
+
+
+def test_a_second_command_on_a_directory_in_use_is_refused_and_writes_nothing(tmp_path,
+                                                                              capsys):
+    """Two runs on one directory each rewrote the whole table from their own copy, so the
+    later one dropped the other's finished rows (crash audit, 2026-12-21)."""
+    from gaitbench.comparisons.paths import directory_lock
+
+    out = tmp_path / "busy"
+    out.mkdir()
+    with directory_lock(out):
+        for argv in (["run", "smoke", "--out", str(out)],
+                     ["sweep", "--lengths", "0.5:0.51:2", "--durations", "0.32:0.34:2",
+                      "--out", str(out)],
+                     ["bench", "--sizes", "10", "--out", str(out)]):
+            assert main(argv) == EXIT_USAGE
+            err = capsys.readouterr().err
+            assert "another gaitbench command is writing here" in err
+            assert f"(pid {os.getpid()})" in err
+        assert sorted(p.name for p in out.iterdir()) == [".gaitbench.lock"]
+        assert main(["run", "smoke", "--out", str(out), "--dry-run"]) == 0  # reading is fine
+    with directory_lock(out):  # released: taken again at once
+        pass
