@@ -4,18 +4,20 @@ Every sub-command documents itself (``gaitbench CMD --help``). Exit codes a scri
 on: 0 success; 1 some runs failed (``run``) or cells (``sweep``), or results without a
 run that ``features`` can measure; 2 bad input (unknown suite, scenario or method,
 malformed file, a directory without results for ``report``, ``plot`` or ``features``; one
-line on stderr, no traceback); 130 Ctrl-C.
+line on stderr, no traceback); 130 Ctrl-C; 143 SIGTERM (handled as Ctrl-C).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import signal
 import sys
 from collections.abc import Sequence
 
 from .errors import UsageError
 
-EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
+EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED, EXIT_TERMINATED = 0, 1, 2, 130, 143
 
 BENCH_SIZES = (25, 50, 100, 200, 400, 1000)
 """Mesh sizes of ``gaitbench bench`` by default (the issue's list)."""
@@ -307,9 +309,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return EXIT_USAGE
+    terminated: list[int] = []
+    previous = _route_sigterm(terminated)
     try:
         return int(args.func(args))
     except KeyboardInterrupt:
+        if terminated:
+            print("gaitbench: terminated (SIGTERM)", file=sys.stderr)
+            return EXIT_TERMINATED
         print("gaitbench: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
     except BrokenPipeError:  # e.g. `gaitbench report DIR | head`: the reader had enough
@@ -319,6 +326,37 @@ def main(argv: Sequence[str] | None = None) -> int:
         msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         print(f"gaitbench: error: {msg}", file=sys.stderr)
         return EXIT_USAGE
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _route_sigterm(terminated: list[int]):
+    """Make SIGTERM (``kill``, a batch scheduler's stop) end a command the way Ctrl-C does:
+    finished rows kept, local workers ended, exit 143. By default the process died at once
+    and left its workers solving the queued runs (crash audit, 2026-12-21). Inside a solve
+    of this process it still ends at once (as a second Ctrl-C does: the solver's callbacks
+    would swallow the exception); the next run removes the log fragment that may leave.
+    Returns the handler it replaced (None when it installed none: not the main thread, or
+    SIGTERM already handled)."""
+    import threading
+
+    if (threading.current_thread() is not threading.main_thread()
+            or signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL):
+        return None
+
+    def on_term(signum, frame):
+        terminated.append(signum)
+        from gaitbench.methods.registry import solving
+
+        if solving():  # the solver's callbacks would swallow a KeyboardInterrupt
+            print("gaitbench: terminated (SIGTERM) during a solve", file=sys.stderr,
+                  flush=True)
+            signal.signal(signal.SIGTERM, signal.SIG_DFL)
+            os.kill(os.getpid(), signal.SIGTERM)
+        raise KeyboardInterrupt
+
+    return signal.signal(signal.SIGTERM, on_term)
 
 
 if __name__ == "__main__":

@@ -55,10 +55,20 @@ def _local(fn: Callable, items: Sequence, workers: int) -> Iterator[Any]:
 def _ignore_sigint() -> None:
     """Worker initializer. Ctrl-C reaches every process of the terminal's group: a worker
     that took it printed a traceback, and one inside a solve finished the solve first. The
-    main process ends the workers instead (``_stop_workers``)."""
+    main process ends the workers instead (``_stop_workers``). On Linux a worker also ends
+    when the main process dies without ending it (SIGKILL): it went on solving the queued
+    items, writing logs that no row would name (crash audit, 2026-12-21)."""
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not the command's handler (cli), forked
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, int(signal.SIGTERM), 0, 0, 0)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):  # not Linux: orphans finish their item and stop
+        pass
 
 
 def _stop_workers(pool, grace_s: float = 2.0) -> None:
@@ -70,11 +80,17 @@ def _stop_workers(pool, grace_s: float = 2.0) -> None:
     for proc in procs:
         if proc.is_alive():
             proc.terminate()
-    for proc in procs:
-        proc.join(grace_s)
-        if proc.is_alive():
-            proc.kill()
+    try:
+        for proc in procs:
             proc.join(grace_s)
+    except KeyboardInterrupt:  # Ctrl-C again while waiting: no more waiting
+        grace_s = 0.0
+        raise
+    finally:
+        for proc in procs:
+            if proc.is_alive():
+                proc.kill()
+                proc.join(max(grace_s, 0.5))
 
 
 def _dask(fn: Callable, items: Sequence, scheduler: str | None, workers: int) -> Iterator[Any]:

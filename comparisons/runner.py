@@ -218,7 +218,20 @@ def run_suite(args, out_stream: TextIO | None = None, err: TextIO | None = None)
     with contextlib.ExitStack() as held:
         if not dry:  # one writing command per directory; a dry run only reads
             held.enter_context(directory_lock(out))
+            _remove_fragments(out, out_stream)
         return _run_in(args, sel, labels, out, dry, out_stream)
+
+
+def _remove_fragments(out: Path, note: TextIO) -> None:
+    """Delete the temporary files of logs that a killed command was writing
+    (``logs/.NAME.PID.HEX.part``, ``logs.writer.write_log``). The directory is held, so no
+    live command is writing them."""
+    fragments = sorted((out / "logs").glob(".*.mcap.*.part")) if (out / "logs").is_dir() else []
+    for path in fragments:
+        path.unlink(missing_ok=True)
+    if fragments:
+        print(f"gaitbench run: removed {len(fragments)} unfinished log file(s) left by a "
+              f"killed run (e.g. {fragments[0].name})", file=note)
 
 
 def _run_in(args, sel, labels: list[MethodLabel], out: Path, dry: bool,

@@ -117,6 +117,7 @@ def solve(
             f"method {method!r} takes {spec.options.__name__} options, got {type(options).__name__}"
         )
     t0 = time.perf_counter()
+    _SOLVING.append(method)
     try:
         with _interrupts_kept(f"{method} on {problem.name}"):
             result = spec.run(problem, options, guess)
@@ -130,6 +131,8 @@ def solve(
             options=_plain(options),
             stats={"total_s": time.perf_counter() - t0},
         )
+    finally:
+        _SOLVING.pop()
     # which neutral guess the problem's cold starts used (logged with the run's stats)
     made = problem.guess_summary()
     if made is not None:
@@ -147,6 +150,16 @@ def solve(
                 message=(result.message + f"\nevaluator failed: {type(exc).__name__}: {exc}"),
             )
     return result
+
+
+_SOLVING: list[str] = []
+"""The methods whose ``solve`` this process is inside (innermost last)."""
+
+
+def solving() -> bool:
+    """Whether this process is inside a method's ``solve``: there a Python exception
+    raised by a signal handler can be swallowed by the solver's callbacks."""
+    return bool(_SOLVING)
 
 
 @contextlib.contextmanager

@@ -611,3 +611,44 @@ def test_a_second_command_on_a_directory_in_use_is_refused_and_writes_nothing(tm
         assert main(["run", "smoke", "--out", str(out), "--dry-run"]) == 0  # reading is fine
     with directory_lock(out):  # released: taken again at once
         pass
+
+
+@pytest.mark.parametrize("jobs", ["1", "2"])
+def test_sigterm_ends_a_run_keeping_its_rows_and_no_worker_outlives_it(tmp_path, jobs):
+    """SIGTERM (a batch scheduler's stop) killed the command at once: with --jobs 2 its
+    workers went on solving the queued runs, writing logs no row names, and a log being
+    written stayed as a fragment (crash audit, 2026-12-21). Now the finished row stays,
+    the workers end with the command, and the next run removes any fragment."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "r"
+    cmd = [sys.executable, "-m", "gaitbench.comparisons.cli", "run", "table1",
+           "table4_swing_ankle", "--methods", "collocation-hard-hs", "--out", str(out),
+           "--jobs", jobs]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    for line in proc.stdout:  # table1 takes a second, table4 minutes
+        if line.startswith("[1/2]"):
+            break
+    workers = subprocess.run(["pgrep", "-P", str(proc.pid)], capture_output=True,
+                             text=True).stdout.split()
+    assert len(workers) == (2 if jobs == "2" else 0)
+    proc.send_signal(signal.SIGTERM)
+    code = proc.wait(timeout=30)
+    err = proc.stderr.read()
+    assert "Traceback" not in err and "terminated (SIGTERM)" in err
+    # between solves (the parent of --jobs 2): 143; inside a solve (--jobs 1): at once, -15
+    assert code in ((143,) if jobs == "2" else (143, -signal.SIGTERM))
+    deadline = time.monotonic() + 10
+    while any(Path(f"/proc/{w}").exists() for w in workers) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not [w for w in workers if Path(f"/proc/{w}").exists()]
+    assert list(read_results(out)["scenario"]) == ["table1"]
+    fragment = out / "logs" / ".table4_swing_ankle__x.mcap.1.abc.part"
+    fragment.write_bytes(b"half a log")
+    done = subprocess.run([*cmd[:4], "table1", "--methods", "collocation-hard-hs", "--out",
+                           str(out)], capture_output=True, text=True)
+    assert done.returncode == 0 and "removed 1 unfinished log file" in done.stdout
+    assert not fragment.exists()
