@@ -77,8 +77,8 @@ SPECS: dict[str, MethodLabel] = {
         MethodLabel("scp-osqp-soc", "scp",
                     {"solver": "OSQP", "second_order_correction": True},
                     description="sequential convex programming on OSQP, with the "
-                    "second-order correction (the `scp` suite; 4-65x slower than on "
-                    "Clarabel, docs/scp_osqp.md)"),
+                    "second-order correction (the `scp` suite; 1.4-5.5x Clarabel's time on "
+                    "Tables I, II, docs/scp_osqp.md)"),
     )
 }
 """Every known label, in the order reports list them (``report.canonical_order``)."""
