@@ -215,8 +215,10 @@ def typed(df: pd.DataFrame) -> pd.DataFrame:
             df[col] = None
         if dtype == "float64":
             df[col] = pd.to_numeric(df[col], errors="coerce").astype("float64")
-        elif dtype == "Int64":
-            df[col] = pd.to_numeric(df[col], errors="coerce").round().astype("Int64")
+        elif dtype == "Int64":  # a count: inf, 1e30 or 18.5 is no value (read_results says so)
+            num = pd.to_numeric(df[col], errors="coerce").astype("float64")
+            whole = np.isfinite(num) & (num.abs() < 2.0**53) & ((num - num.round()).abs() < 1e-9)
+            df[col] = num.where(whole).round().astype("Int64")
         elif dtype == "boolean":
             df[col] = df[col].map(_bool).astype("boolean")
         else:

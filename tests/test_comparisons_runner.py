@@ -247,6 +247,14 @@ def _empty_method(text: str) -> str:
     return frame_.to_csv(index=False)
 
 
+def _set(column: str, value: str):
+    def put(text: str) -> str:
+        frame_ = pd.read_csv(io.StringIO(text), dtype=str, keep_default_na=False)
+        frame_.loc[0, column] = value
+        return frame_.to_csv(index=False)
+    return put
+
+
 def _twice(text: str) -> str:
     lines = text.rstrip("\n").split("\n")
     return "\n".join([*lines, lines[-1]]) + "\n"
@@ -268,6 +276,11 @@ def _twice(text: str) -> str:
     (lambda text: text.replace("table1__fake,", "   ,", 1), "line 2: column run_id is empty"),
     (lambda text: text.replace("table1__fake,table1,", "table1__fake,table1 ,", 1),
      "line 2: column scenario = 'table1 ' has spaces around it"),
+    # a count that is no count crashed every reader (OverflowError, TypeError) or was
+    # rounded silently (crash audit, 2026-12-21)
+    (_set("iterations", "inf"), r"column iterations = 'inf' is not a Int64 value"),
+    (_set("N", "1e30"), r"column N = '1e30' is not a Int64 value"),
+    (_set("iterations", "18.5"), r"column iterations = '18.5' is not a Int64 value"),
 ])
 def test_a_damaged_results_table_is_refused_and_left_as_it_is(fake, tmp_path, capsys, damage,
                                                               expected):
