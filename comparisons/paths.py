@@ -118,3 +118,25 @@ def directory_lock(directory: Path) -> Iterator[None]:
             handle.seek(0)
             handle.truncate()
             fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+def check_not_data(path: Path, what: str) -> None:
+    """Refuse ``path`` as an output file when it holds what the commands read: a results
+    table (``results.csv``/``.parquet``, or any CSV whose header starts with run_id) or an
+    MCAP log. ``gaitbench report DIR --output DIR/results.csv`` replaced the table with
+    Markdown, and every later command refused the directory (crash audit, 2026-12-21).
+
+    Raises:
+        UsageError: naming the option ``what`` and the file.
+    """
+    if not path.is_file():
+        return
+    try:
+        with open(path, "rb") as stream:
+            head = stream.read(16)
+    except OSError:
+        return
+    if (path.name in ("results.csv", "results.parquet") or head.startswith(b"run_id,")
+            or head.startswith(b"\x89MCAP")):
+        raise UsageError(f"{what} {path}: is a results table or a run's log, which this "
+                         "command reads; choose another file")

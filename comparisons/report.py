@@ -11,7 +11,7 @@ import pandas as pd
 from gaitbench.problems import PAPER_SCENARIOS, get_scenario
 
 from .errors import UsageError
-from .paths import note_other_files, output_dir
+from .paths import check_not_data, note_other_files, output_dir
 from .render import to_latex, to_markdown
 from .results import CSV_NAME, fill_from_logs, read_results
 from .tables import (
@@ -165,6 +165,8 @@ def report_command(directory: str, fmt: str, output: str | None, out: TextIO,
     if fmt == "csv":
         if output:
             target = output_dir(output, "--output")
+            for key, _, _ in tables:
+                check_not_data(target / f"{key}.csv", "--output")
             for key, _, table in tables:
                 table.to_csv(target / f"{key}.csv")
             print(f"wrote {len(tables)} CSV tables to {target}", file=out)
@@ -180,6 +182,7 @@ def report_command(directory: str, fmt: str, output: str | None, out: TextIO,
                          "(a directory is for --format csv)")
     text = render(tables, fmt)
     if output:
+        check_not_data(Path(output), "--output")
         try:
             Path(output).write_text(text)
         except OSError as exc:

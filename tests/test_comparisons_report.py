@@ -326,3 +326,22 @@ def test_runs_without_a_commit_are_counted_and_pointed_to_their_logs():
     assert row == "abc1234; 1 run(s) without one (the log's git_commit_source says why)"
     none = environment_table(df.assign(commit=pd.NA), "today").loc["commit", "value"]
     assert none.startswith("2 run(s) without one")
+
+
+def test_report_output_never_replaces_the_table_or_a_log_it_reads(results, tmp_path, capsys):
+    """``report DIR --output DIR/results.csv`` replaced the table with Markdown (crash
+    audit, 2026-12-21)."""
+    d = tmp_path / "r"
+    write_results(d, results)
+    table = (d / "results.csv").read_bytes()
+    log = d / "logs" / "x.mcap"
+    log.parent.mkdir()
+    log.write_bytes(b"\x89MCAP0\r\n" + b"\0" * 32)
+    for target in (d / "results.csv", log):
+        assert main(["report", str(d), "--output", str(target)]) == 2
+        assert "is a results table or a run's log" in capsys.readouterr().err
+    copy = tmp_path / "old_table.csv"  # a copy is a results table too
+    copy.write_bytes(table)
+    assert main(["report", str(d), "--format", "latex", "--output", str(copy)]) == 2
+    assert (d / "results.csv").read_bytes() == table and copy.read_bytes() == table
+    assert main(["report", str(d), "--output", str(tmp_path / "report.md")]) == 0
