@@ -113,13 +113,14 @@ def _write_log(path: Path, problem, result) -> tuple[str, str]:
 
 
 def _read_back(path: Path, problem):
-    """A finished guess run from its log; None (cold start) if it cannot be read."""
+    """(result, None) of a finished guess run from its log, or (None, why) when it cannot
+    be read (a cold start then, not a lost run; the row's guess_from says why)."""
     from .guess import result_from_log
 
     try:
-        return result_from_log(path, problem)
-    except Exception:  # a damaged guess log means a cold start, not a lost run
-        return None
+        return result_from_log(path, problem), None
+    except Exception as exc:
+        return None, f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"
 
 
 def guess_source(label: str, guess, sources: dict[str, str]) -> str:
@@ -154,9 +155,12 @@ def run_job(job: Job) -> list[dict[str, Any]]:
     paper, digest = problem.scenario.paper, problem.scenario.digest()
     results: dict[str, Any] = {}
     sources: dict[str, str] = {}
+    unread: dict[str, str] = {}
     for label, path in job.guess_logs:
-        results[label] = _read_back(Path(job.out) / path, problem)
+        results[label], why = _read_back(Path(job.out) / path, problem)
         sources[label] = f"read back from {path}"
+        if why:
+            unread[label] = f"its log {path} could not be read back ({why})"
     rows = []
     for lab in job.labels:
         guess = results.get(lab.guess_from) if lab.guess_from else None
@@ -169,8 +173,13 @@ def run_job(job: Job) -> list[dict[str, Any]]:
             result = None
             msg = f"{type(exc).__name__}: {exc} | {traceback.format_exc(limit=2)!r}"
         if result is not None and lab.guess_from:
-            result = replace(result, stats={
-                **result.stats, "guess_from": guess_source(lab.guess_from, guess, sources)})
+            source = guess_source(lab.guess_from, guess, sources)
+            if lab.guess_from in unread:
+                source = f"{source}: {unread[lab.guess_from]}"
+                if not result.success:  # the failure's likely cause, where it is read
+                    result = replace(result, message=f"{result.message} [no guess: "
+                                     f"{lab.guess_from}'s {unread[lab.guess_from]}]")
+            result = replace(result, stats={**result.stats, "guess_from": source})
         if result is not None:  # the log's stats name the code as the row does
             result = replace(result, stats={**result.stats, "code_digest": code[lab.label]})
         results[lab.label] = result

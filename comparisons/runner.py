@@ -172,7 +172,7 @@ def finished_runs(finished, out: Path, digests: dict[str, str], wanted: set[str]
                    else "it has no code digest (an older results table)")
         elif isinstance(log, str) and log:
             try:
-                check(out / log)
+                why = _not_its_log(check(out / log), name, made_by)
             except LogError as exc:
                 why = f"its log cannot be read ({exc})"
         if why:
@@ -183,6 +183,20 @@ def finished_runs(finished, out: Path, digests: dict[str, str], wanted: set[str]
         if isinstance(log, str) and log:
             logs[rid] = log
     return done, logs
+
+
+def _not_its_log(metadata: dict, scenario, made_by) -> str:
+    """Why a readable log does not hold the row's run ('' when it does): another
+    scenario's, or made by other code or options (its stats' code digest). A log copied
+    over another run's was taken for it, and plot and features drew the wrong motion
+    (crash audit, 2026-12-21)."""
+    logged = (metadata.get("run") or {}).get("scenario")
+    if isinstance(scenario, str) and isinstance(logged, str) and logged != scenario:
+        return f"its log holds a run of {logged}, not {scenario}"
+    digest = (metadata.get("stats") or {}).get("code_digest")
+    if isinstance(made_by, str) and made_by and isinstance(digest, str) and digest != made_by:
+        return "its log holds another method's or other options' run (code digest differs)"
+    return ""
 
 
 def _same_as_recorded(labels: list[MethodLabel], df: pd.DataFrame, out: Path) -> None:

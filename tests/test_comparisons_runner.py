@@ -665,3 +665,26 @@ def test_sigterm_ends_a_run_keeping_its_rows_and_no_worker_outlives_it(tmp_path,
                            str(out)], capture_output=True, text=True)
     assert done.returncode == 0 and "removed 1 unfinished log file" in done.stdout
     assert not fragment.exists()
+
+
+def test_a_log_copied_over_another_runs_is_not_taken_for_it(fake, tmp_path, capsys):
+    """``cp logs/table2__fake.mcap logs/table1__fake.mcap`` passed the resume's check, and
+    features drew table2's motion as table1's (crash audit, 2026-12-21)."""
+    import shutil
+
+    out = tmp_path / "r"
+    args = ["run", "table1", "table2", "--methods", "fake,fake-chained", "--out", str(out)]
+    assert main(args) == 0
+    logs = out / "logs"
+    shutil.copy(logs / "table2__fake.mcap", logs / "table1__fake.mcap")
+    shutil.copy(logs / "table2__fake.mcap", logs / "table2__fake-chained.mcap")
+    capsys.readouterr()
+    CALLS.clear()
+    assert main(args) == 0
+    text = capsys.readouterr().out
+    assert "table1__fake: running again: its log holds a run of table2, not table1" in text
+    assert ("table2__fake-chained: running again: its log holds another method's or other "
+            "options' run") in text
+    # only those two are solved again (table2's chained run from table2's fake, read back)
+    assert sorted(CALLS) == [("table1", "fake-guess", None), ("table2", "fake-guess", "table2")]
+    assert read(logs / "table1__fake.mcap").metadata["run"]["scenario"] == "table1"

@@ -317,6 +317,32 @@ def test_truncated_not_mcap_and_unknown_version_are_clear_errors(table1, tmp_pat
         read(tmp_path / "missing.mcap")
 
 
+def test_check_finds_a_chunk_damaged_in_the_middle(table1, tmp_path):
+    """The quick check a resumed suite makes of each finished log passed a chunk garbled in
+    the middle, which ``read`` (plot, features) then refused on every later command (crash
+    audit, 2026-12-21)."""
+    from mcap.records import Chunk
+    from mcap.stream_reader import StreamReader
+
+    from gaitbench.logs import check
+
+    good = write_log(tmp_path / "good.mcap", table1, guess_result(table1))
+    check(good)
+    data = bytearray(good.read_bytes())
+    with open(good, "rb") as stream:  # the first chunk's data, wherever the writer put it
+        chunks = [r for r in StreamReader(stream, emit_chunks=True).records
+                  if isinstance(r, Chunk)]
+    assert chunks and chunks[0].compression in ("zstd", "lz4", "")
+    where = data.find(chunks[0].data) + len(chunks[0].data) // 2
+    for junk in (b"JUNKJUNKJUNKJUNK", bytes(16)):
+        bad = tmp_path / "bad.mcap"
+        bad.write_bytes(bytes(data[:where]) + junk + bytes(data[where + len(junk):]))
+        with pytest.raises(LogError, match="bad.mcap.*corrupt"):
+            check(bad)
+        with pytest.raises(LogError, match="bad.mcap"):
+            read(bad)
+
+
 def test_a_writer_that_fails_leaves_no_file(table1, tmp_path, monkeypatch):
     import gaitbench.logs.writer as writer
 
