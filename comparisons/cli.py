@@ -10,7 +10,6 @@ line on stderr, no traceback); 130 Ctrl-C; 143 SIGTERM (handled as Ctrl-C).
 from __future__ import annotations
 
 import argparse
-import os
 import signal
 import sys
 from collections.abc import Sequence
@@ -335,8 +334,9 @@ def _route_sigterm(terminated: list[int]):
     """Make SIGTERM (``kill``, a batch scheduler's stop) end a command the way Ctrl-C does:
     finished rows kept, local workers ended, exit 143. By default the process died at once
     and left its workers solving the queued runs (crash audit, 2026-12-21). Inside a solve
-    of this process it still ends at once (as a second Ctrl-C does: the solver's callbacks
-    would swallow the exception); the next run removes the log fragment that may leave.
+    of this process it still ends at once, by SIGTERM's default action (``methods.solve``
+    restores it there: the solver may not return to Python for minutes); the next run
+    removes the log fragment that may leave.
     Returns the handler it replaced (None when it installed none: not the main thread, or
     SIGTERM already handled)."""
     import threading
@@ -347,15 +347,9 @@ def _route_sigterm(terminated: list[int]):
 
     def on_term(signum, frame):
         terminated.append(signum)
-        from gaitbench.methods.registry import solving
-
-        if solving():  # the solver's callbacks would swallow a KeyboardInterrupt
-            print("gaitbench: terminated (SIGTERM) during a solve", file=sys.stderr,
-                  flush=True)
-            signal.signal(signal.SIGTERM, signal.SIG_DFL)
-            os.kill(os.getpid(), signal.SIGTERM)
         raise KeyboardInterrupt
 
+    on_term.at_once_in_solves = True  # methods.solve: SIG_DFL while a solve runs
     return signal.signal(signal.SIGTERM, on_term)
 
 

@@ -117,9 +117,8 @@ def solve(
             f"method {method!r} takes {spec.options.__name__} options, got {type(options).__name__}"
         )
     t0 = time.perf_counter()
-    _SOLVING.append(method)
     try:
-        with _interrupts_kept(f"{method} on {problem.name}"):
+        with _interrupts_kept(f"{method} on {problem.name}"), _sigterm_at_once():
             result = spec.run(problem, options, guess)
     except Exception as exc:  # a failure is a result, never a crash of the suite
         result = SolveResult(
@@ -131,8 +130,6 @@ def solve(
             options=_plain(options),
             stats={"total_s": time.perf_counter() - t0},
         )
-    finally:
-        _SOLVING.pop()
     # which neutral guess the problem's cold starts used (logged with the run's stats)
     made = problem.guess_summary()
     if made is not None:
@@ -152,14 +149,25 @@ def solve(
     return result
 
 
-_SOLVING: list[str] = []
-"""The methods whose ``solve`` this process is inside (innermost last)."""
-
-
-def solving() -> bool:
-    """Whether this process is inside a method's ``solve``: there a Python exception
-    raised by a signal handler can be swallowed by the solver's callbacks."""
-    return bool(_SOLVING)
+@contextlib.contextmanager
+def _sigterm_at_once():
+    """During a solve, give SIGTERM back its default action (the process ends at once)
+    when its handler asks for that (an ``at_once_in_solves`` attribute: the ``gaitbench``
+    command's). A Python handler runs only when the solver returns to Python, which IPOPT
+    may not do for minutes, and an exception it raised inside the solver's callbacks would
+    be swallowed. Only in the main thread, where handlers can be changed."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    handler = signal.getsignal(signal.SIGTERM)
+    if not getattr(handler, "at_once_in_solves", False):
+        yield
+        return
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, handler)
 
 
 @contextlib.contextmanager

@@ -595,12 +595,24 @@ def test_a_stopped_parallel_run_ends_its_workers_at_once():
     from gaitbench.comparisons.executors import stream
 
     assert list(stream(_sigint_disposition, [0, 1], workers=2)) == [str(signal.SIG_IGN)] * 2
+    before = set(multiprocessing.active_children())  # that pool's may still be ending
     items = stream(_nap, [0, 1, 2], workers=2)
     assert next(items) == 0
+    mine = [p for p in multiprocessing.active_children() if p not in before]
+    assert len(mine) == 2
     start = time.monotonic()
     items.close()  # what a KeyboardInterrupt in the consuming loop does to the generator
     assert time.monotonic() - start < 10.0
-    assert not [p for p in multiprocessing.active_children() if p.is_alive()]
+
+    def running(pid: int) -> bool:  # by /proc: is_alive() can miss a reaping by the pool
+        try:
+            return "State:\tZ" not in Path(f"/proc/{pid}/status").read_text()
+        except FileNotFoundError:
+            return False
+
+    while any(running(p.pid) for p in mine) and time.monotonic() - start < 10.0:
+        time.sleep(0.05)
+    assert not [p.pid for p in mine if running(p.pid)]
 
 
 def test_a_second_command_on_a_directory_in_use_is_refused_and_writes_nothing(tmp_path,
@@ -651,9 +663,11 @@ def test_sigterm_ends_a_run_keeping_its_rows_and_no_worker_outlives_it(tmp_path,
     proc.send_signal(signal.SIGTERM)
     code = proc.wait(timeout=30)
     err = proc.stderr.read()
-    assert "Traceback" not in err and "terminated (SIGTERM)" in err
-    # between solves (the parent of --jobs 2): 143; inside a solve (--jobs 1): at once, -15
+    assert "Traceback" not in err
+    # between solves (the parent of --jobs 2): 143 and said; inside a solve of its own
+    # (--jobs 1) at once, by SIGTERM's default action (-15), as the solver may not return
     assert code in ((143,) if jobs == "2" else (143, -signal.SIGTERM))
+    assert ("terminated (SIGTERM)" in err) == (code == 143)
     deadline = time.monotonic() + 10
     while any(Path(f"/proc/{w}").exists() for w in workers) and time.monotonic() < deadline:
         time.sleep(0.1)
