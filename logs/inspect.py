@@ -286,14 +286,15 @@ def run_inspect(files: list[str], export_csv: str | None = None, plot: bool = Fa
     """
     err = err if err is not None else sys.stderr
     if export_csv is not None and Path(export_csv).exists() and not Path(export_csv).is_dir():
-        print(f"error: --export csv {export_csv}: exists and is not a directory", file=err)
+        print(f"gaitbench: error: --export csv {export_csv}: exists and is not a directory",
+              file=err)
         return 2
     status = 0
     for i, name in enumerate(files):
         try:
             log = read(name)
         except LogError as exc:
-            print(f"error: {exc}", file=err)
+            print(f"gaitbench: error: {exc}", file=err)
             status = 2
             continue
         if i:

@@ -50,6 +50,7 @@ def test_bad_files_give_a_message_and_a_non_zero_exit(logs, tmp_path):
     out, err = io.StringIO(), io.StringIO()
     assert run_inspect([str(cut), str(good)], out=out, err=err) == 2
     assert "cut.mcap" in err.getvalue() and "truncated" in err.getvalue()
+    assert err.getvalue().startswith("gaitbench: error: ")  # as every command says it
     magic = tmp_path / "magic.mcap"  # the opening magic only: said, not 'Invalid argument'
     magic.write_bytes(good.read_bytes()[:8])
     assert run_inspect([str(magic)], out=out, err=err) == 2
