@@ -321,13 +321,15 @@ def plot_command(directory: str, out: str | None, stream: TextIO) -> int:
     if df.empty:
         raise UsageError(f"{directory}: no results.csv with results (run 'gaitbench run' first)")
     df = fill_from_logs(canonical_order(df), d)  # an older table's verdicts from its logs
+    try:  # every log read before any figure is written: a damaged one stops the command
+        # with the earlier figures whole, not half of them replaced (crash audit)
+        runs = {scenario: _logs(d, rows, stream)
+                for scenario, rows in df.groupby("scenario", sort=False)}
+    except ImportError as exc:
+        raise UsageError(f"plot needs gaitbench.logs ({exc})") from None
     target = output_dir(out, "--out") if out else output_dir(d / "figures", "figure directory")
     written: list[Path] = []
-    for scenario, rows in df.groupby("scenario", sort=False):
-        try:
-            logs = _logs(d, rows, stream)
-        except ImportError as exc:
-            raise UsageError(f"plot needs gaitbench.logs ({exc})") from None
+    for scenario, logs in runs.items():
         if not logs:
             print(f"{scenario}: no readable logs, skipped", file=stream)
             continue

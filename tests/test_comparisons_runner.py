@@ -702,3 +702,22 @@ def test_a_log_copied_over_another_runs_is_not_taken_for_it(fake, tmp_path, caps
     # only those two are solved again (table2's chained run from table2's fake, read back)
     assert sorted(CALLS) == [("table1", "fake-guess", None), ("table2", "fake-guess", "table2")]
     assert read(logs / "table1__fake.mcap").metadata["run"]["scenario"] == "table1"
+
+
+def test_plot_with_a_damaged_log_leaves_every_earlier_figure_as_it_was(fake, tmp_path,
+                                                                        capsys):
+    """plot wrote scenario by scenario, so a damaged log of the second scenario stopped it
+    with the first one's figures replaced and the rest old (crash audit, 2026-12-21)."""
+    out = tmp_path / "r"
+    assert main(["run", "table1", "table2", "--methods", "fake", "--out", str(out)]) == 0
+    assert main(["plot", str(out)]) == 0
+    before = {p.name: p.read_bytes() for p in (out / "figures").iterdir()}
+    assert any(name.startswith("table1_") for name in before)
+    log = out / "logs" / "table2__fake.mcap"
+    data = bytearray(log.read_bytes())
+    data[len(data) // 3: len(data) // 3 + 16] = b"JUNKJUNKJUNKJUNK"
+    log.write_bytes(bytes(data))
+    capsys.readouterr()
+    assert main(["plot", str(out)]) == EXIT_USAGE
+    assert "table2__fake.mcap" in capsys.readouterr().err
+    assert {p.name: p.read_bytes() for p in (out / "figures").iterdir()} == before
