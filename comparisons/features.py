@@ -42,7 +42,7 @@ from gaitbench.problems.evaluator import FEASIBILITY_TOL
 from gaitbench.problems.model import full_model
 
 from .errors import UsageError
-from .paths import row_log
+from .paths import not_its_log, row_log
 from .results import fill_from_logs, read_results
 from .tables import canonical_order
 
@@ -237,6 +237,13 @@ def _motion_of_row(directory: Path, row, stream: TextIO | None) -> Motion | None
         if stream is not None:
             print(f"{row['scenario']}: {row['method']} left out: its log {path} is missing",
                   file=stream)
+        return None
+    from gaitbench.logs import check
+
+    why = not_its_log(check(path), row["scenario"], row.get("code_digest"))
+    if why:
+        if stream is not None:
+            print(f"{row['scenario']}: {row['method']} left out: {why} ({path})", file=stream)
         return None
     return motion_from_log(path)
 

@@ -17,7 +17,7 @@ import numpy as np
 import pandas as pd
 
 from .errors import UsageError
-from .paths import note_other_files, output_dir, row_log
+from .paths import not_its_log, note_other_files, output_dir, row_log
 from .results import fill_from_logs, read_results
 from .tables import canonical_order
 
@@ -81,7 +81,14 @@ def _logs(directory: Path, rows: pd.DataFrame, stream: TextIO | None = None
         if path.exists():
             ok = bool(r["success"]) if not pd.isna(r["success"]) else False
             checks = r.get("failed_checks")
-            out[r["method"]] = Run(read(path), ok, "" if pd.isna(r["status"]) else r["status"],
+            log = read(path)
+            why = not_its_log(log.metadata, r["scenario"], r.get("code_digest"))
+            if why:
+                if stream is not None:
+                    print(f"{r['scenario']}: {r['method']} left out of the figures: {why} "
+                          f"({path})", file=stream)
+                continue
+            out[r["method"]] = Run(log, ok, "" if pd.isna(r["status"]) else r["status"],
                                    "" if pd.isna(checks) else str(checks))
         elif stream is not None:
             print(f"{r['scenario']}: {r['method']} left out of the figures: its log {path} is "

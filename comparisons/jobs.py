@@ -178,7 +178,7 @@ def run_job(job: Job) -> list[dict[str, Any]]:
                 source = f"{source}: {unread[lab.guess_from]}"
                 if not result.success:  # the failure's likely cause, where it is read
                     result = replace(result, message=f"{result.message} [no guess: "
-                                     f"{lab.guess_from}'s {unread[lab.guess_from]}]")
+                                     f"{lab.guess_from}: {unread[lab.guess_from]}]")
             result = replace(result, stats={**result.stats, "guess_from": source})
         if result is not None:  # the log's stats name the code as the row does
             result = replace(result, stats={**result.stats, "code_digest": code[lab.label]})

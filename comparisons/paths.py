@@ -98,7 +98,13 @@ def directory_lock(directory: Path) -> Iterator[None]:
         yield
         return
     path = directory / LOCK_NAME
-    with open(path, "a+") as handle:
+    try:
+        handle = open(path, "a+")  # noqa: SIM115 - closed by the with below
+    except OSError as exc:
+        raise UsageError(f"{directory}: cannot write here ({exc.strerror}: {path}); this "
+                         "command writes its results into the directory (--dry-run only "
+                         "reads)") from None
+    with handle:
         try:
             fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
@@ -122,9 +128,10 @@ def directory_lock(directory: Path) -> Iterator[None]:
 
 def check_not_data(path: Path, what: str) -> None:
     """Refuse ``path`` as an output file when it holds what the commands read: a results
-    table (``results.csv``/``.parquet``, or any CSV whose header starts with run_id) or an
-    MCAP log. ``gaitbench report DIR --output DIR/results.csv`` replaced the table with
-    Markdown, and every later command refused the directory (crash audit, 2026-12-21).
+    table (``results.csv``/``.parquet``, any CSV whose header starts with run_id, any
+    Parquet file), an MCAP log or a directory's lock file. ``gaitbench report DIR
+    --output DIR/results.csv`` replaced the table with Markdown, and every later command
+    refused the directory (crash audit, 2026-12-21).
 
     Raises:
         UsageError: naming the option ``what`` and the file.
@@ -136,7 +143,21 @@ def check_not_data(path: Path, what: str) -> None:
             head = stream.read(16)
     except OSError:
         return
-    if (path.name in ("results.csv", "results.parquet") or head.startswith(b"run_id,")
-            or head.startswith(b"\x89MCAP")):
+    if (path.name in ("results.csv", "results.parquet", LOCK_NAME)
+            or head.startswith((b"run_id,", b"\x89MCAP", b"PAR1"))):
         raise UsageError(f"{what} {path}: is a results table or a run's log, which this "
                          "command reads; choose another file")
+
+
+def not_its_log(metadata: dict, scenario, made_by) -> str:
+    """Why a readable log does not hold a results row's run ('' when it does): another
+    scenario's, or made by other code or options (its stats' code digest against the
+    row's ``code_digest``). A log copied over another run's was taken for it, and plot and
+    features drew the wrong motion (crash audit, 2026-12-21)."""
+    logged = (metadata.get("run") or {}).get("scenario")
+    if isinstance(scenario, str) and isinstance(logged, str) and logged != scenario:
+        return f"its log holds a run of {logged}, not {scenario}"
+    digest = (metadata.get("stats") or {}).get("code_digest")
+    if isinstance(made_by, str) and made_by and isinstance(digest, str) and digest != made_by:
+        return "its log holds another method's or other options' run (code digest differs)"
+    return ""

@@ -168,7 +168,11 @@ def report_command(directory: str, fmt: str, output: str | None, out: TextIO,
             for key, _, _ in tables:
                 check_not_data(target / f"{key}.csv", "--output")
             for key, _, table in tables:
-                table.to_csv(target / f"{key}.csv")
+                try:
+                    table.to_csv(target / f"{key}.csv")
+                except OSError as exc:
+                    raise UsageError(f"--output {target}: cannot write {key}.csv "
+                                     f"({exc.strerror})") from None
             print(f"wrote {len(tables)} CSV tables to {target}", file=out)
             note_other_files(target, [target / f"{key}.csv" for key, _, _ in tables], out,
                              (".csv",))

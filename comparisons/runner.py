@@ -24,8 +24,8 @@ from .code_digest import label_digest
 from .errors import UsageError
 from .executors import check, stream
 from .jobs import Job, plan_jobs, run_job
-from .paths import directory_lock, output_dir
-from .results import frame, read_results, run_id, upsert, write_results
+from .paths import directory_lock, not_its_log, output_dir
+from .results import CSV_NAME, frame, read_results, run_id, upsert, write_results
 from .specs import SPECS, MethodLabel, guess_chain, split_labels
 
 if TYPE_CHECKING:
@@ -170,9 +170,9 @@ def finished_runs(finished, out: Path, digests: dict[str, str], wanted: set[str]
             why = (f"the code or package versions it depends on have changed since{at}"
                    if isinstance(made_by, str) and made_by
                    else "it has no code digest (an older results table)")
-        elif isinstance(log, str) and log:
-            try:
-                why = _not_its_log(check(out / log), name, made_by)
+        elif isinstance(log, str) and log and name in digests and label in code:
+            try:  # only rows this selection runs or takes guesses from (15 ms a log)
+                why = not_its_log(check(out / log), name, made_by)
             except LogError as exc:
                 why = f"its log cannot be read ({exc})"
         if why:
@@ -183,20 +183,6 @@ def finished_runs(finished, out: Path, digests: dict[str, str], wanted: set[str]
         if isinstance(log, str) and log:
             logs[rid] = log
     return done, logs
-
-
-def _not_its_log(metadata: dict, scenario, made_by) -> str:
-    """Why a readable log does not hold the row's run ('' when it does): another
-    scenario's, or made by other code or options (its stats' code digest). A log copied
-    over another run's was taken for it, and plot and features drew the wrong motion
-    (crash audit, 2026-12-21)."""
-    logged = (metadata.get("run") or {}).get("scenario")
-    if isinstance(scenario, str) and isinstance(logged, str) and logged != scenario:
-        return f"its log holds a run of {logged}, not {scenario}"
-    digest = (metadata.get("stats") or {}).get("code_digest")
-    if isinstance(made_by, str) and made_by and isinstance(digest, str) and digest != made_by:
-        return "its log holds another method's or other options' run (code digest differs)"
-    return ""
 
 
 def _same_as_recorded(labels: list[MethodLabel], df: pd.DataFrame, out: Path) -> None:
@@ -237,14 +223,17 @@ def run_suite(args, out_stream: TextIO | None = None, err: TextIO | None = None)
 
 
 def _remove_fragments(out: Path, note: TextIO) -> None:
-    """Delete the temporary files of logs that a killed command was writing
-    (``logs/.NAME.PID.HEX.part``, ``logs.writer.write_log``). The directory is held, so no
-    live command is writing them."""
-    fragments = sorted((out / "logs").glob(".*.mcap.*.part")) if (out / "logs").is_dir() else []
+    """Delete the temporary files that a killed command was writing: logs
+    (``logs/.NAME.PID.HEX.part``, ``logs.writer.write_log``) and the results table
+    (``.results.csv.*.tmp``, ``results.write_results``). The directory is held, so no live
+    command is writing them."""
+    fragments = sorted([*out.glob(f".{CSV_NAME}.*.tmp"), *out.glob(".results.parquet.*.tmp"),
+                        *((out / "logs").glob(".*.mcap.*.part") if (out / "logs").is_dir()
+                          else [])])
     for path in fragments:
         path.unlink(missing_ok=True)
     if fragments:
-        print(f"gaitbench run: removed {len(fragments)} unfinished log file(s) left by a "
+        print(f"gaitbench run: removed {len(fragments)} unfinished file(s) left by a "
               f"killed run (e.g. {fragments[0].name})", file=note)
 
 

@@ -165,6 +165,7 @@ def check(path: str | Path) -> dict[str, dict[str, Any]]:
     path = Path(path)
     with _as_log_error(path), open(path, "rb") as stream:
         _, metadata = _open(path, stream)
+        _check_summary_crc(path, stream)
         stream.seek(0)
         for record in StreamReader(stream, emit_chunks=True, validate_crcs=False).records:
             if isinstance(record, Chunk) and record.uncompressed_crc:  # 0: none written
@@ -173,6 +174,25 @@ def check(path: str | Path) -> dict[str, dict[str, Any]]:
                     raise LogError(f"{path}: corrupt MCAP file (a chunk at log time "
                                    f"{record.message_start_time} ns fails its CRC)")
     return metadata
+
+
+def _check_summary_crc(path: Path, stream) -> None:
+    """The footer's CRC over the summary section (channels, schemas, chunk indexes, the
+    metadata index: what ``read`` finds the messages by), as MCAP defines it: from the
+    summary's start through the footer's summary_offset_start field. 0 means none written.
+    A flipped bit there passed the chunk checks and then failed every ``read``."""
+    size = stream.seek(0, 2)
+    footer = size - len(MAGIC) - FOOTER_BYTES  # opcode, length, start, offset start, crc
+    stream.seek(footer + 9)
+    summary_start, _, crc = struct.unpack("<QQI", stream.read(20))
+    if crc == 0 or summary_start == 0:
+        return
+    if not len(MAGIC) <= summary_start <= footer:
+        raise LogError(f"{path}: corrupt MCAP file (its footer points outside the file)")
+    stream.seek(summary_start)
+    covered = stream.read(footer + 9 + 16 - summary_start)
+    if zlib.crc32(covered) != crc:
+        raise LogError(f"{path}: corrupt MCAP file (its summary section fails its CRC)")
 
 
 def _decompressed(chunk: Chunk) -> bytes | None:

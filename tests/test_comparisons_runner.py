@@ -675,10 +675,12 @@ def test_sigterm_ends_a_run_keeping_its_rows_and_no_worker_outlives_it(tmp_path,
     assert list(read_results(out)["scenario"]) == ["table1"]
     fragment = out / "logs" / ".table4_swing_ankle__x.mcap.1.abc.part"
     fragment.write_bytes(b"half a log")
+    table_tmp = out / ".results.csv.abc123.tmp"  # a kill while the table was written
+    table_tmp.write_text("run_id,")
     done = subprocess.run([*cmd[:4], "table1", "--methods", "collocation-hard-hs", "--out",
                            str(out)], capture_output=True, text=True)
-    assert done.returncode == 0 and "removed 1 unfinished log file" in done.stdout
-    assert not fragment.exists()
+    assert done.returncode == 0 and "removed 2 unfinished file(s)" in done.stdout
+    assert not fragment.exists() and not table_tmp.exists()
 
 
 def test_a_log_copied_over_another_runs_is_not_taken_for_it(fake, tmp_path, capsys):
@@ -721,3 +723,49 @@ def test_plot_with_a_damaged_log_leaves_every_earlier_figure_as_it_was(fake, tmp
     assert main(["plot", str(out)]) == EXIT_USAGE
     assert "table2__fake.mcap" in capsys.readouterr().err
     assert {p.name: p.read_bytes() for p in (out / "figures").iterdir()} == before
+
+
+def test_a_directory_that_cannot_be_written_is_a_clear_refusal(tmp_path, capsys):
+    """The lock file could not be created: an OSError traceback, exit 1 (re-audit)."""
+    from gaitbench.comparisons.paths import LOCK_NAME
+
+    out = tmp_path / "r"
+    out.mkdir()
+    (out / LOCK_NAME).mkdir()  # as unwritable as a read-only mount, even for root
+    assert main(["run", "smoke", "--out", str(out)]) == EXIT_USAGE
+    err = capsys.readouterr().err
+    assert "cannot write here" in err and "Traceback" not in err
+
+
+def test_plot_and_features_leave_out_a_log_copied_over_another_runs(fake, tmp_path, capsys):
+    import shutil
+
+    out = tmp_path / "r"
+    assert main(["run", "table1", "table2", "--methods", "fake", "--out", str(out)]) == 0
+    shutil.copy(out / "logs" / "table2__fake.mcap", out / "logs" / "table1__fake.mcap")
+    capsys.readouterr()
+    assert main(["plot", str(out)]) == 0
+    said = "".join(capsys.readouterr())
+    assert "table1: fake left out of the figures: its log holds a run of table2" in said
+    assert not list((out / "figures").glob("table1_*"))
+    from gaitbench.comparisons.features import feature_table
+
+    stream = io.StringIO()
+    table = feature_table(out, stream)
+    assert "table1" not in set(table["scenario"])
+    assert "its log holds a run of table2, not table1" in stream.getvalue()
+
+
+def test_a_resume_checks_only_the_logs_of_the_runs_it_selects(fake, tmp_path, monkeypatch):
+    """Every row's log was checked at each start, 15 ms apiece with the CRCs (re-audit:
+    6.9 s for a dry run of 8 runs in a directory of 400)."""
+    import gaitbench.logs as logs_pkg
+
+    out = tmp_path / "r"
+    assert main(["run", "table1", "table2", "--methods", "fake", "--out", str(out)]) == 0
+    seen = []
+    real = logs_pkg.check
+    monkeypatch.setattr(logs_pkg, "check", lambda path: seen.append(Path(path).name)
+                        or real(path))
+    assert main(["run", "table1", "--methods", "fake", "--out", str(out), "--dry-run"]) == 0
+    assert seen == ["table1__fake.mcap"]

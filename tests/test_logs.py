@@ -527,3 +527,21 @@ def test_a_log_without_a_commit_always_says_why(tmp_path, monkeypatch):
     assert "differs from the working directory's checkout" in provenance._no_commit_reason()
     monkeypatch.setattr(provenance, "checkout", lambda: (tmp_path, "package"))
     assert "not a git repository" in provenance._no_commit_reason()
+
+
+def test_check_finds_a_flipped_bit_in_the_summary_section(table1, tmp_path):
+    """Channels, schemas and chunk indexes are in the summary section, outside the chunks:
+    a bit flipped in a channel's message encoding passed the chunk CRCs and then failed
+    every read (re-audit, 2026-12-21). The footer's summary CRC covers it."""
+    from gaitbench.logs import check
+
+    good = write_log(tmp_path / "good.mcap", table1, guess_result(table1))
+    data = bytearray(good.read_bytes())
+    at = data.rfind(b"json")  # the last channel record's message encoding, in the summary
+    data[at] ^= 1
+    bad = tmp_path / "bad.mcap"
+    bad.write_bytes(bytes(data))
+    with pytest.raises(LogError, match="bad.mcap.*summary section fails its CRC"):
+        check(bad)
+    with pytest.raises(LogError, match="bad.mcap"):
+        read(bad)
