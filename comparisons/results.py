@@ -215,9 +215,9 @@ def typed(df: pd.DataFrame) -> pd.DataFrame:
             df[col] = None
         if dtype == "float64":
             df[col] = pd.to_numeric(df[col], errors="coerce").astype("float64")
-        elif dtype == "Int64":  # a count: inf, 1e30 or 18.5 is no value (read_results says so)
-            num = pd.to_numeric(df[col], errors="coerce").astype("float64")
-            whole = np.isfinite(num) & (num.abs() < 2.0**53) & ((num - num.round()).abs() < 1e-9)
+        elif dtype == "Int64":  # a count (N, iterations): inf, 1e30, 18.5 or -5 is no value,
+            num = pd.to_numeric(df[col], errors="coerce").astype("float64")  # read_results says
+            whole = ((num >= 0) & (num < 2.0**53) & ((num - num.round()).abs() < 1e-9))
             df[col] = num.where(whole).round().astype("Int64")
         elif dtype == "boolean":
             df[col] = df[col].map(_bool).astype("boolean")

@@ -281,6 +281,7 @@ def _twice(text: str) -> str:
     (_set("iterations", "inf"), r"column iterations = 'inf' is not a Int64 value"),
     (_set("N", "1e30"), r"column N = '1e30' is not a Int64 value"),
     (_set("iterations", "18.5"), r"column iterations = '18.5' is not a Int64 value"),
+    (_set("iterations", "-5"), r"column iterations = '-5' is not a Int64 value"),
 ])
 def test_a_damaged_results_table_is_refused_and_left_as_it_is(fake, tmp_path, capsys, damage,
                                                               expected):
