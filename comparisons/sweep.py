@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -277,8 +278,18 @@ def _sweep_in(args, base, lengths, durations, out: Path, stream: TextIO) -> int:
 
     def keep(row: dict) -> None:  # each finished cell on disk at once: Ctrl-C keeps it
         kept.append(row)
-        with_provenance(pd.DataFrame([row]), base.name, args.method, started).to_csv(
-            partial, mode="a" if len(kept) > 1 else "w", header=len(kept) == 1, index=False)
+        text = with_provenance(pd.DataFrame([row]), base.name, args.method, started).to_csv(
+            header=len(kept) == 1, index=False)
+        # one write(2) per cell, so that a kill cannot leave half a line (pandas writes in
+        # pieces)
+        flags = os.O_WRONLY | os.O_CREAT | (os.O_APPEND if len(kept) > 1 else os.O_TRUNC)
+        fd = os.open(partial, flags, 0o666)
+        try:
+            data = text.encode("utf-8")
+            while data:  # a regular file takes it whole; loop only for a short write
+                data = data[os.write(fd, data):]
+        finally:
+            os.close(fd)
 
     try:
         df = run_sweep(base, lengths, durations, args.method, args.obstacle, stream,
