@@ -7,6 +7,7 @@ function and plain data) so that processes and Dask workers can receive them.
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any, Literal
 
@@ -107,17 +108,44 @@ def _dask(fn: Callable, items: Sequence, scheduler: str | None, workers: int) ->
             raise UsageError(f"--scheduler {scheduler}: cannot connect to a Dask scheduler "
                              f"({type(exc).__name__}: {str(exc).splitlines()[0]})") from None
     else:
-        cluster = LocalCluster(n_workers=max(workers, 1), threads_per_worker=1,
-                               host="127.0.0.1", dashboard_address=None)
+        with _sigint_ignored():  # the workers it spawns keep ignoring the terminal's Ctrl-C
+            cluster = LocalCluster(n_workers=max(workers, 1), threads_per_worker=1,
+                                   host="127.0.0.1", dashboard_address=None)
         client = Client(cluster)
     try:
         futures = [client.submit(fn, item, pure=False) for item in items]
         for fut in as_completed(futures):
             yield fut.result()
+    except BaseException:
+        import logging
+
+        # stopped early: the nanny kills a worker inside a solve after a few seconds, and
+        # its warnings about that are no news
+        logging.getLogger("distributed").setLevel(logging.ERROR)
+        raise
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+@contextlib.contextmanager
+def _sigint_ignored():
+    """SIGINT ignored while a local Dask cluster starts its worker processes: they
+    inherit the disposition (Python then installs no KeyboardInterrupt handler), so a
+    Ctrl-C at the terminal reaches only this process, which closes the cluster. Before, every
+    worker printed a KeyboardInterrupt traceback."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def stream(fn: Callable, items: Sequence, *, workers: int = 1, executor: Executor = "local",

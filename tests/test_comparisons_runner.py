@@ -770,3 +770,16 @@ def test_a_resume_checks_only_the_logs_of_the_runs_it_selects(fake, tmp_path, mo
                         or real(path))
     assert main(["run", "table1", "--methods", "fake", "--out", str(out), "--dry-run"]) == 0
     assert seen == ["table1__fake.mcap"]
+
+
+def test_a_local_dask_clusters_workers_leave_ctrl_c_to_this_process():
+    """Ctrl-C at the terminal reached the local cluster's worker processes too, and each
+    printed a KeyboardInterrupt traceback; they now start with SIGINT ignored."""
+    import signal
+
+    pytest.importorskip("distributed")
+    from gaitbench.comparisons.executors import stream
+
+    assert list(stream(_sigint_disposition, [0], workers=1, executor="dask")) == [
+        str(signal.SIG_IGN)]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # ours is back
