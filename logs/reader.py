@@ -151,10 +151,10 @@ def _open(path: Path, stream):
 
 def check(path: str | Path) -> dict[str, dict[str, Any]]:
     """The checks of ``read`` that need no message decoded: both magics, the summary, the
-    run record and its schema version, and every chunk's CRC over its decompressed bytes
-    (about 15 ms for a 1 MB log, where ``read`` takes 0.35 s). Before 2026-12-21 a chunk
-    damaged in the middle passed, so a resumed suite kept the run while ``plot`` and
-    ``features`` refused its log (crash audit).
+    run record and its schema version, the footer's CRC of the summary section, and every
+    chunk's CRC over its decompressed bytes (about 15 ms for a 1 MB log, where ``read``
+    takes 0.35 s). Before 2026-12-21 a chunk damaged in the middle passed, so a resumed
+    suite kept the run while ``plot`` and ``features`` refused its log (crash audit).
 
     Returns:
         The metadata records (as ``RunLog.metadata``), to tell whose run the log is.
