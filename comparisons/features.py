@@ -78,9 +78,10 @@ class Motion:
         return np.array([np.array(f.points(q)[3]).ravel() for q in self.q])
 
 
-def motion_from_log(path: str | Path) -> Motion | None:
-    """The motion of one log, or None when it holds no state samples."""
-    log = read(path)
+def motion_from_log(path_or_log) -> Motion | None:
+    """The motion of one log (a path, or a ``RunLog`` already read), or None when it holds
+    no state samples."""
+    log = read(path_or_log) if isinstance(path_or_log, str | Path) else path_or_log
     st, tq, ct = (log.topics.get(k) for k in ("/biped/state", "/biped/torque",
                                                "/biped/contact"))
     if st is None or st.empty or tq is None or ct is None:
@@ -238,14 +239,13 @@ def _motion_of_row(directory: Path, row, stream: TextIO | None) -> Motion | None
             print(f"{row['scenario']}: {row['method']} left out: its log {path} is missing",
                   file=stream)
         return None
-    from gaitbench.logs import check
-
-    why = not_its_log(check(path), row["scenario"], row.get("code_digest"))
+    log = read(path)
+    why = not_its_log(log.metadata, row["scenario"], row.get("code_digest"))
     if why:
         if stream is not None:
             print(f"{row['scenario']}: {row['method']} left out: {why} ({path})", file=stream)
         return None
-    return motion_from_log(path)
+    return motion_from_log(log)
 
 
 def features_command(directory: str, fmt: str, out: TextIO, err: TextIO) -> int:

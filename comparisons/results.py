@@ -319,6 +319,13 @@ def _umask() -> int:
     return mask
 
 
+def unfinished(directory: Path) -> list[Path]:
+    """The temporary files of results tables whose writer died before renaming them
+    (``_atomic``); only call it where no writer is running."""
+    return sorted(p for name in (CSV_NAME, PARQUET_NAME)
+                  for p in Path(directory).glob(f".{name}.*.tmp"))
+
+
 def _atomic(path: Path, write) -> None:
     """Write through a temporary file and ``os.replace``; the file gets the mode a plain
     ``open`` would give it (mkstemp's is 0600)."""

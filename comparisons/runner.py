@@ -25,7 +25,8 @@ from .errors import UsageError
 from .executors import check, stream
 from .jobs import Job, plan_jobs, run_job
 from .paths import directory_lock, not_its_log, output_dir
-from .results import CSV_NAME, frame, read_results, run_id, upsert, write_results
+from .results import frame, read_results, run_id, upsert, write_results
+from .results import unfinished as unfinished_tables
 from .specs import SPECS, MethodLabel, guess_chain, split_labels
 
 if TYPE_CHECKING:
@@ -227,9 +228,9 @@ def _remove_fragments(out: Path, note: TextIO) -> None:
     (``logs/.NAME.PID.HEX.part``, ``logs.writer.write_log``) and the results table
     (``.results.csv.*.tmp``, ``results.write_results``). The directory is held, so no live
     command is writing them."""
-    fragments = sorted([*out.glob(f".{CSV_NAME}.*.tmp"), *out.glob(".results.parquet.*.tmp"),
-                        *((out / "logs").glob(".*.mcap.*.part") if (out / "logs").is_dir()
-                          else [])])
+    from gaitbench.logs.writer import unfinished as unfinished_logs
+
+    fragments = [*unfinished_tables(out), *unfinished_logs(out / "logs")]
     for path in fragments:
         path.unlink(missing_ok=True)
     if fragments:

@@ -163,6 +163,17 @@ def _write(stream, problem: Problem, result: SolveResult, extra: dict[str, Any] 
     writer.finish()
 
 
+PART_SUFFIX = ".part"
+"""Ending of the temporary file ``write_log`` writes before renaming it into place."""
+
+
+def unfinished(folder: str | Path) -> list[Path]:
+    """The temporary files of logs whose writer died before renaming them (``write_log``
+    names them ``.NAME.PID.HEX.part``); only call it where no writer is running."""
+    folder = Path(folder)
+    return sorted(folder.glob(f".*.mcap.*{PART_SUFFIX}")) if folder.is_dir() else []
+
+
 def write_log(path: str | os.PathLike, problem: Problem, result: SolveResult,
               extra_metadata: dict[str, Any] | None = None) -> Path:
     """Write ``result`` of ``problem`` as one complete MCAP file.
@@ -181,7 +192,7 @@ def write_log(path: str | os.PathLike, problem: Problem, result: SolveResult,
     if path.is_dir():
         path = path / log_name(result)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.{uuid.uuid4().hex[:12]}.part")
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{uuid.uuid4().hex[:12]}{PART_SUFFIX}")
     try:
         with open(tmp, "wb") as stream:
             _write(stream, problem, result, extra_metadata)
