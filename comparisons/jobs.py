@@ -98,6 +98,11 @@ def _problem(ref: str):
     return paper_problem(ref) if ref in PAPER_SCENARIOS else Problem(load_scenario(ref))
 
 
+def log_file(out: Path, run: str) -> Path:
+    """Where the log of run id ``run`` goes in results directory ``out``."""
+    return out / "logs" / f"{run}.mcap"
+
+
 def _write_log(path: Path, problem, result) -> tuple[str, str]:
     """Write the MCAP log; return (path relative to the results directory, note)."""
     try:
@@ -189,7 +194,7 @@ def run_job(job: Job) -> list[dict[str, Any]]:
             row = make_row(problem.name, lab, paper=paper, status="error", message=msg, env=env)
             row["total_s"] = time.perf_counter() - t0
         else:
-            log_path = Path(job.out) / "logs" / f"{run_id(problem.name, lab.label)}.mcap"
+            log_path = log_file(Path(job.out), run_id(problem.name, lab.label))
             log, note = _write_log(log_path, problem, result)
             row = make_row(problem.name, lab, result, paper=paper, log=log, env=env)
             if note:

@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING, Any, TextIO
 from .code_digest import label_digest
 from .errors import UsageError
 from .executors import check, stream
-from .jobs import Job, plan_jobs, run_job
+from .jobs import Job, log_file, plan_jobs, run_job
 from .paths import directory_lock, not_its_log, output_dir
 from .results import frame, read_results, run_id, upsert, write_results
 from .results import unfinished as unfinished_tables
@@ -238,6 +238,17 @@ def _remove_fragments(out: Path, note: TextIO) -> None:
               f"killed run (e.g. {fragments[0].name})", file=note)
 
 
+def _check_log_paths(jobs: list[Job], out: Path) -> None:
+    """Refuse, before anything is solved, a run whose log name is taken by something that
+    is not a file (a directory, say): the log would land inside it, or be lost."""
+    for job in jobs:
+        for label in job.record:
+            path = log_file(out, run_id(job.scenario, label))
+            if path.exists() and not path.is_file():
+                raise UsageError(f"{path}: is where the log of run {run_id(job.scenario, label)}"
+                                 " goes, but it is not a file; move it away and run again")
+
+
 def _run_in(args, sel, labels: list[MethodLabel], out: Path, dry: bool,
             out_stream: TextIO) -> int:
     """``run_suite`` once its directory is held."""
@@ -252,6 +263,7 @@ def _run_in(args, sel, labels: list[MethodLabel], out: Path, dry: bool,
                                {c.label: label_digest(c.label, lookup) for lab in labels
                                 for c in guess_chain(lab, lookup)})
     jobs = plan_jobs(scen, labels, str(out), done, lookup, logs)
+    _check_log_paths(jobs, out)
     total = sum(len(j.record) for j in jobs)
     skipped = len(scen) * len(labels) - total
     print(f"gaitbench run: {sel.name}: {len(scen)} scenario(s) x {len(labels)} method(s), "

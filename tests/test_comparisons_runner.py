@@ -783,3 +783,17 @@ def test_a_local_dask_clusters_workers_leave_ctrl_c_to_this_process():
     assert list(stream(_sigint_disposition, [0], workers=1, executor="dask")) == [
         str(signal.SIG_IGN)]
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # ours is back
+
+
+def test_a_log_name_taken_by_a_directory_is_refused_before_anything_is_solved(fake, tmp_path,
+                                                                              capsys):
+    out = tmp_path / "r"
+    taken = out / "logs" / "table1__fake.mcap"
+    taken.mkdir(parents=True)
+    (taken / "mine.txt").write_text("mine")
+    CALLS.clear()
+    assert main(["run", "table1", "--methods", "fake", "--out", str(out)]) == EXIT_USAGE
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"{taken}: is where the log of run table1__fake" in err
+    assert CALLS == [] and not (out / "results.csv").exists()
+    assert [p.name for p in taken.iterdir()] == ["mine.txt"]
