@@ -120,7 +120,10 @@ def _add_report(sub) -> None:
         description="Reproduction tables (the paper's data beside ours per method), the method "
         "comparison (success rate, energy, violation, dynamic consistency, runtimes, "
         "iterations as shifted geometric means normalised to the best method) and an "
-        "environment header, from DIR/results.csv.",
+        "environment header, from DIR/results.csv. LaTeX: booktabs tables with the best "
+        "values bold, long text wrapped and a table wider than the line shrunk to it; "
+        "the preamble needs \\usepackage{booktabs,array,graphicx} (the output's first line "
+        "says so).",
         epilog="examples:\n  gaitbench report runs/paper\n"
         "  gaitbench report runs/paper --format latex > tables.tex\n"
         "  gaitbench report runs/paper --format csv --output tables/\n"

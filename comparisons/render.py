@@ -100,34 +100,88 @@ def _md(text: str) -> str:
     return text.replace("|", r"\|")
 
 
+_TEX_CHARS = str.maketrans({
+    "\\": r"\textbackslash{}", "_": r"\_", "%": r"\%", "&": r"\&", "#": r"\#", "$": r"\$",
+    "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}", "^": r"\textasciicircum{}",
+    "|": r"\textbar{}", "<": r"\textless{}", ">": r"\textgreater{}",
+})
+"""Characters that LaTeX reads as commands, or (|, <, >) prints as other glyphs in its
+default OT1 font encoding: a '>' in a status would come out as an inverted question mark."""
+
+
 def _tex(text: str) -> str:
-    for a, b in (("\\", r"\textbackslash{}"), ("_", r"\_"), ("%", r"\%"), ("&", r"\&"),
-                 ("#", r"\#")):
-        text = text.replace(a, b)
-    return text
+    return text.translate(_TEX_CHARS)
+
+
+LATEX_PACKAGES = ("booktabs", "array", "graphicx")
+"""What the LaTeX tables need in the preamble: booktabs rules, array's column types for the
+wrapped text columns, graphicx's resizebox for shrinking a table wider than the line."""
+
+PROSE_CHARS = 30
+"""A text column whose longest cell is longer than this is set as a paragraph column
+(wrapped, ragged right) instead of one line per cell."""
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def _column_specs(texts: dict[str, list[str]]) -> list[str]:
+    """One tabular column type per data column: numbers and short texts on one line
+    (right- and left-aligned), long texts wrapped in a paragraph column; the prose columns
+    share 60 % of the line beside one or two other columns, 25 % beside more."""
+    prose = [c for c, cells in texts.items()
+             if any(not _is_number(t) for t in cells if t)
+             and max((len(t) for t in cells), default=0) > PROSE_CHARS]
+    share = 0.6 if len(texts) <= 2 else 0.25
+    specs = []
+    for c, cells in texts.items():
+        if c in prose:
+            width = share / len(prose)
+            specs.append(rf">{{\raggedright\arraybackslash}}p{{{width:.2g}\linewidth}}")
+        elif all(_is_number(t) for t in cells if t):
+            specs.append("r")
+        else:
+            specs.append("l")
+    return specs
 
 
 def to_latex(df: pd.DataFrame, caption: str = "", label: str = "",
              default: str = ".4g") -> str:
     """A booktabs table; the best value of each column in BEST is bold; ``default`` as in
-    ``cell``."""
+    ``cell``. Long text columns wrap (``PROSE_CHARS``), and a table wider than the line is
+    shrunk to it; the preamble needs ``LATEX_PACKAGES``."""
     best = best_rows(df)
-    cols = "l" + "r" * len(df.columns)
+    texts = {c: [cell(row[c], c, default) for _, row in df.iterrows()] for c in df.columns}
+    specs = dict(zip(df.columns, _column_specs(texts), strict=True))
+    cols = "l" + "".join(specs.values())
     head = [_tex(df.index.name or "")] + [LATEX_NAMES.get(c, _tex(str(c))) for c in df.columns]
     lines = [r"\begin{table}[htbp]", r"\centering"]
     if caption:
         lines.append(rf"\caption{{{_tex(caption)}}}")
     if label:
         lines.append(rf"\label{{{label}}}")
-    lines += [rf"\begin{{tabular}}{{{cols}}}", r"\toprule", " & ".join(head) + r" \\",
-              r"\midrule"]
-    for idx, row in df.iterrows():
-        cells = [_tex(str(idx))]
+    # set in a box first, shrunk to the line only when wider than it (box 0: a scratch
+    # register, local to the table's group)
+    lines += [rf"\sbox0{{\begin{{tabular}}{{{cols}}}", r"\toprule",
+              " & ".join(head) + r" \\", r"\midrule"]
+    for k, (idx, _) in enumerate(df.iterrows()):
+        first = _tex(str(idx))
+        # after \\ (and booktabs' rules) a leading * or [ would be read as their option
+        cells = ["{}" + first if first[:1] in ("*", "[") else first]
         for c in df.columns:
-            text = _tex(cell(row[c], c, default))
+            text = _tex(texts[c][k])
+            if specs[c].startswith(">"):  # a wrapped column may break a long status at _
+                text = text.replace(r"\_", r"\_\allowbreak{}")
             if text and idx in best.get(c, ()):
                 text = rf"\textbf{{{text}}}"
             cells.append(text)
         lines.append(" & ".join(cells) + r" \\")
-    lines += [r"\bottomrule", r"\end{tabular}", r"\end{table}"]
+    lines += [r"\bottomrule", r"\end{tabular}}%",
+              r"\ifdim\wd0>\linewidth\resizebox{\linewidth}{!}{\usebox0}\else\usebox0\fi",
+              r"\end{table}"]
     return "\n".join(lines)

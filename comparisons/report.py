@@ -12,7 +12,7 @@ from gaitbench.problems import PAPER_SCENARIOS, get_scenario
 
 from .errors import UsageError
 from .paths import check_not_data, note_other_files, output_dir
-from .render import to_latex, to_markdown
+from .render import LATEX_PACKAGES, to_latex, to_markdown
 from .results import CSV_NAME, fill_from_logs, read_results
 from .tables import (
     SHIFTS,
@@ -124,7 +124,9 @@ def columns_table() -> pd.DataFrame:
 
 def render(tables: list[tuple[str, str, pd.DataFrame]], fmt: str) -> str:
     """All tables as one Markdown or LaTeX document."""
-    parts = []
+    parts = [] if fmt == "md" else [
+        f"% gaitbench report: LaTeX tables; the preamble needs "
+        f"\\usepackage{{{','.join(LATEX_PACKAGES)}}}\n"]
     for key, title, table in tables:
         default = NUMBER_FORMAT.get(key, ".4g")
         if fmt == "md":

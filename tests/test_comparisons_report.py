@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import importlib.util
 import math
+import shutil
+import subprocess
 
 import pandas as pd
 import pytest
@@ -345,3 +347,45 @@ def test_report_output_never_replaces_the_table_or_a_log_it_reads(results, tmp_p
     assert main(["report", str(d), "--format", "latex", "--output", str(copy)]) == 2
     assert (d / "results.csv").read_bytes() == table and copy.read_bytes() == table
     assert main(["report", str(d), "--output", str(tmp_path / "report.md")]) == 0
+
+
+def _long_status_results(results):
+    rows = results.to_dict("records")
+    rows[1]["feasible"] = False
+    rows[1]["failed_checks"] = "clearance 0.00124 > 0.001; contact_A 363 > 8.55 | 1 of 2"
+    return frame(rows)
+
+
+def test_latex_escapes_what_ot1_misprints_and_wraps_long_text(results, tmp_path, capsys):
+    """'>' and '|' come out as an inverted question mark and a dash in LaTeX's default font
+    encoding; a long status or legend is a wrapped column, not a line wider than a page."""
+    write_results(tmp_path, _long_status_results(results))
+    assert main(["report", str(tmp_path), "--format", "latex"]) == 0
+    text = capsys.readouterr().out
+    assert text.startswith(r"% gaitbench report: LaTeX tables; the preamble needs "
+                           r"\usepackage{booktabs,array,graphicx}")
+    assert (r"clearance 0.00124 \textgreater{} 0.001; contact\_\allowbreak{}A 363 "
+            r"\textgreater{} 8.55 \textbar{} 1 of 2") in text
+    assert r"sum \textbar{}dq\_\allowbreak{}i Q\_\allowbreak{}i\textbar{} dt" in text
+    assert "|" not in text.replace(r"\textbar{}", "").replace("{lr", "")
+    legend = text[text.index(r"\label{tab:columns}"):]
+    assert r"\sbox0{\begin{tabular}{l>{\raggedright\arraybackslash}p{0.6\linewidth}}" in legend
+    assert r"{}*\_ratio & " in legend  # a row may not begin with \\* (no page break)
+    assert text.count(r"\ifdim\wd0>\linewidth\resizebox{\linewidth}{!}{\usebox0}") == 7
+
+
+@pytest.mark.skipif(shutil.which("pdflatex") is None, reason="no pdflatex on this machine")
+def test_the_latex_report_compiles_with_every_table_inside_the_page(results, tmp_path,
+                                                                     capsys):
+    write_results(tmp_path, _long_status_results(results))
+    assert main(["report", str(tmp_path), "--format", "latex"]) == 0
+    body = capsys.readouterr().out
+    packages = body.splitlines()[0].split("needs ")[1]
+    (tmp_path / "doc.tex").write_text("\\documentclass{article}\n" + packages + "\n"
+                                      "\\begin{document}\n" + body + "\\end{document}\n")
+    done = subprocess.run(["pdflatex", "-interaction=nonstopmode", "-halt-on-error", "doc.tex"],
+                          cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    log = (tmp_path / "doc.log").read_text(errors="replace")
+    assert done.returncode == 0, log[-2000:]
+    assert "Overfull \\hbox" not in log and "Missing character" not in log
+    assert (tmp_path / "doc.pdf").stat().st_size > 0
