@@ -224,11 +224,20 @@ def _add_sweep(sub) -> None:
         "With --jobs N the step lengths are cut into N bands solved in parallel; warm "
         "starts stay inside a band. Each finished cell is appended to OUT/sweep.partial.csv "
         "at once (an interrupted sweep keeps them), which becomes sweep.csv at the end; an "
-        "earlier sweep's files in OUT are not replaced without --overwrite.",
+        "earlier sweep's files in OUT are not replaced without --overwrite. The same "
+        "command with --resume continues an interrupted sweep: its finished cells are kept "
+        "as they are and only the others are solved (the first solved in each band starts "
+        "cold, since the kept cells' solutions are not stored). It is refused, changing "
+        "nothing, when sweep.partial.csv is another sweep's (scenario, method, obstacle, "
+        "grid, or the code its cells depend on) or damaged; a last line without its line "
+        "end is dropped and its cell solved again. With no sweep.partial.csv, --resume says "
+        "so and starts the sweep, or, if OUT/sweep.csv holds this sweep finished, changes "
+        "nothing.",
         epilog="examples:\n  gaitbench sweep\n"
         "  gaitbench sweep --lengths 0.4:0.7:7 --durations 0.3:0.45:4 \\\n"
         "                  --method collocation-hard-hs:N=50\n"
         "  gaitbench sweep --lengths 0.4:0.7:8 --jobs 2\n"
+        "  gaitbench sweep --lengths 0.4:0.7:8 --jobs 2 --resume   # after a kill\n"
         "  gaitbench sweep --executor dask --scheduler tcp://127.0.0.1:8786 --jobs 4\n",
     )
     p.add_argument("--scenario", default="table1", help="base scenario name or file (table1)")
@@ -239,6 +248,9 @@ def _add_sweep(sub) -> None:
     p.add_argument("--out", default="runs/sweep", help="output directory (runs/sweep)")
     p.add_argument("--overwrite", action="store_true",
                    help="replace an earlier sweep's files in --out (refused otherwise)")
+    p.add_argument("--resume", action="store_true",
+                   help="continue the interrupted sweep in --out from its sweep.partial.csv "
+                   "(the same arguments; --jobs may differ; not with --overwrite)")
     p.add_argument("--jobs", type=int, default=1,
                    help="bands of step lengths solved in parallel (default 1: one serpentine)")
     p.add_argument("--executor", choices=["local", "dask"], default="local",

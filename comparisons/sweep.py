@@ -8,11 +8,18 @@ whose solve fails is a row with success = False.
 In parallel (--jobs N, or a Dask cluster) the step lengths are cut into N contiguous bands,
 one task each; warm starts stay inside a band, so each band's first cell starts cold. With
 one job there is one band: the whole grid is one serpentine.
+
+Each finished cell is appended to ``sweep.partial.csv`` at once; ``--resume`` continues an
+interrupted sweep from it (``sweep_table``: a kept cell is never solved again, and only a
+sweep with the same key may be continued). The kept cells' solutions are not stored, so in
+a resumed sweep the first cell solved in each band starts cold, and the others from a
+neighbour solved in the same session.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import math
 import os
 from collections.abc import Callable
@@ -26,11 +33,22 @@ import pandas as pd
 from gaitbench.problems import Scenario
 
 from .environment import stamp
-from .errors import UsageError
+from .errors import ResultsFileError, UsageError
 from .executors import check
 from .executors import stream as run_stream
 from .paths import check_outputs, directory_lock, output_dir, remove_outputs
-from .specs import build_options, parse_label
+from .specs import SPECS, build_options, parse_label
+from .sweep_table import (
+    CELL_COLUMNS,
+    HEADER,
+    Cell,
+    Kept,
+    SweepKey,
+    append,
+    grid_text,
+    read_kept,
+    row_text,
+)
 
 MAX_COUNT = 1000
 """Most values on one axis of a sweep (a million cells in all; one cell is ~1 s)."""
@@ -78,15 +96,21 @@ class Band:
     """Obstacle height (m), None for the scenario's."""
     index: int = 0
     """Band number (a column of the rows)."""
+    done: frozenset[Cell] = frozenset()
+    """Cells (L, T) an earlier session of the sweep solved: not solved again."""
 
 
 def bands(base: Scenario, lengths, durations, label: str, obstacle: float | None,
-          count: int) -> list[Band]:
+          count: int, done: frozenset[Cell] = frozenset()) -> list[Band]:
     """The grid cut into ``count`` bands of contiguous step lengths (fewer if there are
-    fewer lengths)."""
+    fewer lengths), each told which of its cells are ``done``."""
     groups = [g for g in np.array_split(np.asarray(lengths, float), max(count, 1)) if g.size]
-    return [Band(base, tuple(float(v) for v in g), tuple(float(v) for v in durations), label,
-                 obstacle, k) for k, g in enumerate(groups)]
+    out = []
+    for k, g in enumerate(groups):
+        ls, ts = tuple(float(v) for v in g), tuple(float(v) for v in durations)
+        mine = frozenset(c for c in done if c[0] in ls)
+        out.append(Band(base, ls, ts, label, obstacle, k, mine))
+    return out
 
 
 def solve_band(band: Band, stream: TextIO | None = None,
@@ -95,10 +119,12 @@ def solve_band(band: Band, stream: TextIO | None = None,
     test), feasible (the evaluator's, ``problems.evaluator.FEASIBILITY_TOL``), status,
     energy_J (J), max_violation (unit of worst_constraint's family), worst_constraint,
     failed_checks (``results.failed_checks``: what made a motion infeasible), solve_s (s),
-    iterations (the solver's, every attempt of the cell), warm_from, and
+    iterations (the solver's, every attempt of the cell), warm_from (the cell whose
+    solution it started from, ``L0.500_T0.320``; empty for a cold start), and
     message: why the cell failed (the solver's reason, or the error that left it without
-    a problem, e.g. an unreachable step). ``on_row`` is called with each row as its cell
-    is done."""
+    a problem, e.g. an unreachable step). The band's ``done`` cells are skipped: no row,
+    and no warm start from them (their solutions are not at hand). ``on_row`` is called
+    with each row as its cell is done."""
     from gaitbench.methods import solve
     from gaitbench.problems import Problem
     from gaitbench.problems.evaluator import worst_family
@@ -112,6 +138,8 @@ def solve_band(band: Band, stream: TextIO | None = None,
     rows = []
     for i, j in _order(len(lengths), len(durations)):
         L, T = lengths[i], durations[j]
+        if (L, T) in band.done:
+            continue
         changes = dict(name=f"{band.base.name}_L{L:.3f}_T{T:.3f}", step_length=L, duration=T)
         if band.obstacle is not None:
             changes["obstacle_height"] = band.obstacle
@@ -184,8 +212,10 @@ def check_label(label_text: str) -> None:
 def run_sweep(base, lengths, durations, label_text: str, obstacle: float | None,
               stream: TextIO, *, workers: int = 1, executor: str = "local",
               scheduler: str | None = None,
-              on_row: Callable[[dict], None] | None = None) -> pd.DataFrame:
-    """The sweep's rows (see ``solve_band``), in grid order (length, then duration).
+              on_row: Callable[[dict], None] | None = None,
+              done: frozenset[Cell] = frozenset()) -> pd.DataFrame:
+    """The rows (see ``solve_band``) of the cells not in ``done``, in grid order (length,
+    then duration).
 
     Args:
         workers: bands solved in parallel (local processes or local Dask workers).
@@ -193,9 +223,12 @@ def run_sweep(base, lengths, durations, label_text: str, obstacle: float | None,
         scheduler: address of a running Dask scheduler (None: a local cluster).
         on_row: called with each row once it is back in this process (each cell with one
             local job, each band's cells together otherwise).
+        done: cells (L, T) solved by an earlier session: skipped, and a band of only such
+            cells is not run.
     """
     check(workers, executor, scheduler)
-    tasks = bands(base, lengths, durations, label_text, obstacle, workers)
+    tasks = [b for b in bands(base, lengths, durations, label_text, obstacle, workers, done)
+             if len(b.done) < len(b.lengths) * len(b.durations)]
     check_label(label_text)  # a bad label stops here, not in every worker
     if workers == 1 and executor == "local":
         rows = [r for band in tasks for r in solve_band(band, stream, on_row)]
@@ -208,7 +241,7 @@ def run_sweep(base, lengths, durations, label_text: str, obstacle: float | None,
                 if on_row is not None:
                     on_row(r)
             rows += band_rows
-    df = pd.DataFrame(rows)
+    df = pd.DataFrame(rows, columns=list(CELL_COLUMNS))
     return df.sort_values(["step_length", "duration"], kind="stable").reset_index(drop=True)
 
 
@@ -240,19 +273,29 @@ def _map(df: pd.DataFrame, column: str, title: str, cmap: str, limits=(None, Non
     return fig
 
 
-def with_provenance(df: pd.DataFrame, scenario: str, label: str,
-                    started: dict[str, str]) -> pd.DataFrame:
-    """``df`` with the base scenario, the method label (with its overrides) and
-    ``started``, the ``environment.stamp()`` (date, cpu, versions, commit) taken when the
-    sweep began (a commit made while it runs is not the code it ran), as columns, so that
-    a sweep.csv names what produced it."""
-    return df.assign(scenario=scenario, method=label, **started)
+def sweep_key(base: Scenario, label_text: str, obstacle: float | None, lengths,
+              durations) -> SweepKey:
+    """The key every row of this sweep carries (``sweep_table.SweepKey``)."""
+    from .code_digest import DIGEST_CHARS, label_digest
+    from .code_digest import _file_digest as source_digest
+
+    label = parse_label(label_text)
+    code = label_digest(label.label, SPECS | {label.label: label})
+    # this module builds every cell (its name, its obstacle, its warm start, its row)
+    code = hashlib.sha256(f"{code}\0{source_digest(Path(__file__))}".encode()).hexdigest()
+    height = base.obstacle_height if obstacle is None else obstacle
+    return SweepKey(base.name, base.digest(), label_text, code[:DIGEST_CHARS],
+                    repr(float(height)), grid_text(lengths), grid_text(durations))
 
 
 def sweep_command(args, stream: TextIO) -> int:
     """The ``gaitbench sweep`` command."""
     from gaitbench.problems import get_scenario
 
+    resume = getattr(args, "resume", False)
+    if resume and args.overwrite:
+        raise UsageError("--resume keeps the finished cells of an interrupted sweep, "
+                         "--overwrite discards them: give one of the two")
     lengths = parse_range(args.lengths, "--lengths")
     durations = parse_range(args.durations, "--durations")
     if (lengths <= 0).any() or (durations <= 0).any():
@@ -262,50 +305,106 @@ def sweep_command(args, stream: TextIO) -> int:
         raise UsageError(f"--obstacle {args.obstacle}: need a finite height >= 0 (m)")
     check_label(args.method)
     check(args.jobs, args.executor, args.scheduler)
+    key = sweep_key(base, args.method, args.obstacle, lengths, durations)
+    grid = {(float(L), float(T)) for L in lengths for T in durations}
     out = output_dir(args.out, "--out")
     with directory_lock(out):  # one writing command per directory
-        check_outputs(out, OUTPUTS, args.overwrite)
-        return _sweep_in(args, base, lengths, durations, out, stream)
+        partial = out / "sweep.partial.csv"
+        if resume:
+            kept = _resumable(out, key, grid, stream)
+            if kept is None:
+                return _finished_code(out / "sweep.csv")
+        else:
+            if partial.exists() and not args.overwrite:
+                raise UsageError(f"{partial} exists (an interrupted sweep's finished cells): "
+                                 "pass --resume to continue it, --overwrite to start again, "
+                                 "or choose another --out")
+            check_outputs(out, OUTPUTS, args.overwrite)
+            kept = Kept({}, False, 0, "")
+        return _sweep_in(args, base, key, lengths, durations, out, stream, kept)
 
 
-def _sweep_in(args, base, lengths, durations, out: Path, stream: TextIO) -> int:
-    """``sweep_command`` once its directory is held and checked."""
+def _resumable(out: Path, key: SweepKey, grid: set[Cell], stream: TextIO) -> Kept | None:
+    """The cells that ``--resume`` keeps, once checked; None when ``out`` holds this sweep
+    finished (nothing to resume).
+
+    Raises:
+        UsageError: the files of ``out`` are another sweep's.
+        ResultsFileError: a damaged table (``sweep_table.read_kept``), or a sweep.csv that
+            lacks cells with no sweep.partial.csv beside it.
+    """
+    partial, finished = out / "sweep.partial.csv", out / "sweep.csv"
+    if partial.exists():
+        kept = read_kept(partial, key, grid)
+        if kept.dropped:
+            print(f"note: {kept.dropped}", file=stream)
+        print(f"gaitbench sweep: resuming {partial}: {len(kept.lines)} of {len(grid)} cell(s) "
+              f"kept, {len(grid) - len(kept.lines)} to solve", file=stream, flush=True)
+        return kept
+    if finished.exists():
+        done = read_kept(finished, key, grid)
+        if done.dropped:
+            raise ResultsFileError(f"{finished}: its last line has no line end, which a "
+                                   "finished sweep's table never lacks (it is written whole): "
+                                   "it is damaged (--overwrite starts the sweep again)")
+        if len(done.lines) < len(grid):
+            raise ResultsFileError(
+                f"{finished}: holds {len(done.lines)} of the {len(grid)} cells of this sweep "
+                "and no sweep.partial.csv is beside it, so there is nothing to resume from "
+                "(--overwrite starts the sweep again)")
+        print(f"gaitbench sweep: nothing to resume: {finished} holds every cell of this sweep "
+              "(files kept as they are)", file=stream)
+        return None
+    print(f"gaitbench sweep: nothing to resume in {out} (no sweep.partial.csv): starting the "
+          "sweep", file=stream, flush=True)
+    check_outputs(out, OUTPUTS, False)
+    return Kept({}, False, 0, "")
+
+
+def _finished_code(path: Path) -> int:
+    """The exit code of the sweep in ``path``: 1 when a cell failed, as after solving."""
+    success = pd.read_csv(path, dtype={"success": str}, keep_default_na=False)["success"]
+    return 0 if (success == "True").all() else 1
+
+
+def _sweep_in(args, base, key: SweepKey, lengths, durations, out: Path, stream: TextIO,
+              kept: Kept) -> int:
+    """``sweep_command`` once its directory is held and checked; ``kept``: the cells of
+    an earlier session that this one continues (none unless --resume)."""
     from .figures import save
 
-    started = stamp()
+    started = stamp()  # before the first solve: a commit made while it runs is not its code
     partial = out / "sweep.partial.csv"
-    kept: list[dict] = []
+    lines = dict(kept.lines)
+    fresh = not kept.has_header  # the first write replaces the file, header first
+    if kept.dropped and kept.has_header:
+        os.truncate(partial, kept.end)  # a line cut short: the next one starts after it
 
     def keep(row: dict) -> None:  # each finished cell on disk at once: Ctrl-C keeps it
-        kept.append(row)
-        text = with_provenance(pd.DataFrame([row]), base.name, args.method, started).to_csv(
-            header=len(kept) == 1, index=False)
-        # one write(2) per cell, so that a kill cannot leave half a line (pandas writes in
-        # pieces)
-        flags = os.O_WRONLY | os.O_CREAT | (os.O_APPEND if len(kept) > 1 else os.O_TRUNC)
-        fd = os.open(partial, flags, 0o666)
-        try:
-            data = text.encode("utf-8")
-            while data:  # a regular file takes it whole; loop only for a short write
-                data = data[os.write(fd, data):]
-        finally:
-            os.close(fd)
+        nonlocal fresh
+        line = row_text(row, key, started)
+        append(partial, (HEADER if fresh else "") + line, fresh)
+        fresh = False
+        lines[(row["step_length"], row["duration"])] = line
 
     try:
-        df = run_sweep(base, lengths, durations, args.method, args.obstacle, stream,
-                       workers=args.jobs, executor=args.executor, scheduler=args.scheduler,
-                       on_row=keep)
+        run_sweep(base, lengths, durations, args.method, args.obstacle, stream,
+                  workers=args.jobs, executor=args.executor, scheduler=args.scheduler,
+                  on_row=keep, done=frozenset(kept.lines))
     except KeyboardInterrupt:
-        if kept:  # this sweep's cells (an earlier sweep's partial file is not them)
-            print(f"interrupted: the {len(kept)} finished cell(s) are in {partial}",
-                  file=stream)
+        if lines:  # this sweep's cells (an earlier sweep's partial file is not them)
+            print(f"interrupted: the {len(lines)} finished cell(s) are in {partial} (the "
+                  "same command with --resume continues the sweep)", file=stream)
         raise
-    df = with_provenance(df, base.name, args.method, started)
     tmp = out / ".sweep.csv.tmp"
-    df.to_csv(tmp, index=False)
+    # every cell once, in grid order, each line as it was written when its cell was done
+    tmp.write_text(HEADER + "".join(lines[c] for c in sorted(lines)),
+                   encoding="utf-8")
     remove_outputs(out, tuple(n for n in OUTPUTS if n != "sweep.partial.csv"))
     tmp.replace(out / "sweep.csv")
     partial.unlink(missing_ok=True)
+    df = pd.read_csv(out / "sweep.csv", dtype={"success": str, "feasible": str})
+    df = df.assign(success=df["success"] == "True", feasible=df["feasible"] == "True")
     energy = df.assign(energy_J=df["energy_J"].where(df["success"]))
     save(_map(energy, "energy_J", f"{base.name}, {args.method}: energy E (J), converged "
               "cells", "viridis"), out / "sweep_energy")
@@ -314,5 +413,7 @@ def _sweep_in(args, base, lengths, durations, out: Path, stream: TextIO) -> int:
     save(_map(df.assign(ok=ok), "ok", f"{base.name}, {args.method}:\nok (1) / converged "
               "but infeasible (0.5) / failed (0)", "RdYlGn", (0.0, 1.0)),
          out / "sweep_success")
-    print(f"wrote {out}/sweep.csv, sweep_energy.png/pdf, sweep_success.png/pdf", file=stream)
+    resumed = f" ({len(kept.lines)} cell(s) kept from {partial.name})" if kept.lines else ""
+    print(f"wrote {out}/sweep.csv{resumed}, sweep_energy.png/pdf, sweep_success.png/pdf",
+          file=stream)
     return 0 if df["success"].all() else 1
