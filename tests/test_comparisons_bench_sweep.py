@@ -3,7 +3,9 @@ time is known (c N^1.5), so the fitted exponent and the warm starts can be check
 
 from __future__ import annotations
 
+import io
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -12,6 +14,7 @@ import pytest
 from gaitbench.comparisons import specs
 from gaitbench.comparisons.bench import fitted_exponent
 from gaitbench.comparisons.cli import main
+from gaitbench.comparisons.paths import LOCK_NAME
 from gaitbench.methods import registry
 from gaitbench.problems import Solution, SolveResult
 
@@ -272,3 +275,276 @@ def test_a_sweep_axis_has_at_most_max_count_values(capsys):
 
     assert main(["sweep", "--lengths", "0.45:0.45:1e9"]) == 2
     assert f"more than {MAX_COUNT}" in capsys.readouterr().err
+
+
+# --- resuming an interrupted sweep ------------------------------------------------------
+
+RESUME_GRID = ["--lengths", "0.45:0.47:3", "--durations", "0.32:0.34:2"]
+"""Six cells, three step lengths x two swing times (all reachable)."""
+
+
+def _resume_sweep(out, *extra):
+    return main(["sweep", *RESUME_GRID, "--method", "stand-in", "--out", str(out), *extra])
+
+
+def _interrupted(monkeypatch, out, after: int, *extra) -> bytes:
+    """Run the six-cell sweep into ``out`` (with ``extra`` arguments) and press Ctrl-C
+    during cell ``after + 1``; the bytes of the sweep.partial.csv it leaves (``after``
+    cells)."""
+    calls = []
+
+    def interrupting(problem, options, guess):
+        calls.append(problem.name)
+        if len(calls) > after:
+            raise KeyboardInterrupt
+        return _run(problem, options, guess)
+
+    monkeypatch.setitem(registry._REGISTRY, "collocation",
+                        registry.MethodSpec("collocation", StandInOptions, interrupting))
+    assert _resume_sweep(out, *extra) == 130
+    monkeypatch.setitem(registry._REGISTRY, "collocation",
+                        registry.MethodSpec("collocation", StandInOptions, _run))
+    data = (out / "sweep.partial.csv").read_bytes()
+    assert data.count(b"\n") == 1 + after  # the header and one line per finished cell
+    GUESSES.clear()
+    return data
+
+
+def _cell_lines(out_text: str) -> list[str]:
+    return [line for line in out_text.splitlines() if line.startswith("L=")]
+
+
+@pytest.mark.parametrize(("jobs", "kept", "bands_run"), [("1", 3, 1), ("2", 3, 2), ("2", 4, 1)])
+def test_a_resumed_sweep_solves_only_the_missing_cells_and_keeps_the_others_as_they_were(
+        stand_in, monkeypatch, tmp_path, capsys, jobs, kept, bands_run):
+    """A sweep interrupted after ``kept`` of its six cells, resumed (with --jobs 2 too:
+    bands of lengths (0.45, 0.46) and (0.47,)): only the missing cells are solved, each
+    kept line is in sweep.csv byte for byte, every cell once in grid order, the numbers
+    those of an uninterrupted sweep. With 4 kept the first band is finished and not run.
+    The kept cells' solutions are not stored: the first solved cell of each band starts
+    cold, and its row says so."""
+    out = tmp_path / "s"
+    partial = _interrupted(monkeypatch, out, kept)
+    capsys.readouterr()
+    assert _resume_sweep(out, "--resume", "--jobs", jobs) == 0
+    text = capsys.readouterr().out
+    assert f"resuming {out / 'sweep.partial.csv'}: {kept} of 6 cell(s) kept, {6 - kept} to " \
+           "solve" in text
+    assert len(_cell_lines(text)) == 6 - kept
+    if jobs == "1":  # the solves happen in this process: count them
+        assert len(GUESSES) == 6 - kept and GUESSES[0] is None
+    table = (out / "sweep.csv").read_bytes()
+    header, *old = partial.splitlines(keepends=True)
+    assert table.startswith(header)
+    assert all(table.count(line) == 1 for line in old)
+    assert not (out / "sweep.partial.csv").exists()
+    df = pd.read_csv(out / "sweep.csv", keep_default_na=False)
+    cells = list(zip(df["step_length"], df["duration"], strict=True))
+    assert len(cells) == 6 and cells == sorted(set(cells))
+    if jobs == "1":
+        assert _resume_sweep(tmp_path / "whole") == 0
+        pd.testing.assert_frame_equal(_cells(tmp_path / "whole"), _cells(out))
+    before = pd.read_csv(io.BytesIO(partial))
+    was_kept = pd.Series(cells).isin(set(zip(before["step_length"], before["duration"],
+                                             strict=True)))
+    new = df[~was_kept.to_numpy()]
+    assert len(new) == 6 - kept
+    # in each band that ran, its first solved cell is cold, the others warm from new cells
+    assert (new["warm_from"] == "").sum() == new["band"].nunique() == bands_run
+    solved_now = {f"L{r.step_length:.3f}_T{r.duration:.3f}" for r in new.itertuples()}
+    assert set(new["warm_from"]) - {""} <= solved_now
+    for name in ("sweep_energy", "sweep_success"):
+        assert (out / f"{name}.png").exists() and (out / f"{name}.pdf").exists()
+
+
+def test_resume_refuses_another_sweeps_cells_naming_the_file_and_the_field(
+        stand_in, monkeypatch, tmp_path, capsys):
+    """A partial file of another scenario, method, obstacle, grid, edited scenario file or
+    other code: exit 2, the file and the differing column named, nothing changed."""
+    toml = (Path(__file__).parents[1] / "problems" / "scenarios" / "table1.toml").read_text()
+    mine = tmp_path / "mine.toml"
+    mine.write_text(toml.replace('name = "table1"', 'name = "mine"'))
+    out = tmp_path / "s"
+    _interrupted(monkeypatch, out, 2)
+    partial = out / "sweep.partial.csv"
+    base = ["sweep", *RESUME_GRID, "--method", "stand-in", "--out", str(out), "--resume"]
+    capsys.readouterr()
+    cases = [
+        (["--method", "stand-in:N=20"], "method is stand-in, this sweep asks for stand-in:N=20"),
+        (["--lengths", "0.45:0.47:4"], "lengths is 0.45:0.47:3, this sweep asks for "
+                                       "0.45:0.47:4"),
+        (["--durations", "0.32"], "durations is 0.32:0.34:2, this sweep asks for 0.32"),
+        (["--obstacle", "0.05"], "obstacle_height_m is 0.0, this sweep asks for 0.05"),
+        (["--scenario", str(mine)], "scenario is table1, this sweep asks for mine"),
+    ]
+    for extra, why in cases:
+        before = partial.read_bytes()
+        assert main([*base, *extra]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith(f"gaitbench: error: {partial}: {why} (line 2)"), err
+        assert partial.read_bytes() == before and not (out / "sweep.csv").exists()
+    # rows of other code: another code digest in every row (as another checkout writes)
+    from gaitbench.comparisons.sweep_table import COLUMNS
+
+    rows = pd.read_csv(partial, dtype=str, keep_default_na=False)
+    digest = rows["code_digest"].iloc[0]
+    assert len(digest) == 12 and rows.columns.tolist() == list(COLUMNS)
+    partial.write_bytes(partial.read_bytes().replace(digest.encode(), b"0" * 12))
+    before = partial.read_bytes()
+    assert main(base) == 2
+    err = capsys.readouterr().err
+    assert f"{partial}: code_digest is 000000000000, this code's is {digest}" in err
+    assert partial.read_bytes() == before
+    # the scenario file edited since its cells were solved
+    other = tmp_path / "m"
+    _interrupted(monkeypatch, other, 1, "--scenario", str(mine))
+    mine.write_text(mine.read_text().replace("dq1_initial = -1.5", "dq1_initial = -1.4"))
+    before = (other / "sweep.partial.csv").read_bytes()
+    assert _resume_sweep(other, "--scenario", str(mine), "--resume") == 2
+    assert "sweep.partial.csv: scenario mine has changed since its cells were solved" in \
+        capsys.readouterr().err
+    assert (other / "sweep.partial.csv").read_bytes() == before
+
+
+def test_the_sweep_key_names_the_grid_exactly_and_the_code_with_its_options(stand_in):
+    from gaitbench.comparisons import sweep
+    from gaitbench.problems import get_scenario
+
+    base = get_scenario("table1")
+    key = sweep.sweep_key(base, "stand-in", None, [0.45, 0.5], [0.3])
+    # the scenario's own obstacle given explicitly is the same sweep
+    assert key == sweep.sweep_key(base, "stand-in", 0.0, np.array([0.45, 0.5]), [0.3])
+    assert key.lengths == "0.45:0.5:2" and key.durations == "0.3"
+    assert sweep.sweep_key(base, "stand-in", None, [0.45, 0.5000001], [0.3]).lengths \
+        == "0.45:0.5000001:2"
+    assert sweep.sweep_key(base, "stand-in:N=20", None, [0.45, 0.5], [0.3]).code_digest \
+        != key.code_digest
+
+
+def test_a_last_line_without_its_end_is_dropped_with_a_note_and_solved_again(
+        stand_in, monkeypatch, tmp_path, capsys):
+    """A crash can leave the last line cut short (no line end): that one cell is dropped,
+    said so, and solved again; every complete line is kept byte for byte. A last line
+    whose only loss is its line end is not trusted either (a cut can end at a comma)."""
+    for cut in (40, 1):  # half the line, then only its line end
+        out = tmp_path / f"cut{cut}"
+        data = _interrupted(monkeypatch, out, 3)
+        *complete, last = data.splitlines(keepends=True)
+        partial = out / "sweep.partial.csv"
+        partial.write_bytes(data[:-cut])
+        capsys.readouterr()
+        assert _resume_sweep(out, "--resume") == 0
+        text = capsys.readouterr().out
+        assert f"note: {partial}: its last line (line 4, cell L=" in text
+        assert "has no line end, so it may be cut short: dropped, and its cell solved " \
+               "again" in text
+        assert "2 of 6 cell(s) kept, 4 to solve" in text and len(_cell_lines(text)) == 4
+        assert len(GUESSES) == 4
+        table = (out / "sweep.csv").read_bytes()
+        assert table.count(b"\n") == 7 and last[:-cut] + b"\n" not in table
+        assert all(table.count(line) == 1 for line in complete)
+        df = pd.read_csv(out / "sweep.csv")
+        assert len(set(zip(df["step_length"], df["duration"], strict=True))) == 6
+
+
+def _damaged(data: bytes, how: str) -> bytes:
+    header, first, second = data.splitlines(keepends=True)
+    return {"columns": b"step_length,duration\n0.45,0.32\n",
+            "bytes": b"\xff\xfe not text\n",
+            "fields": header + first + second.replace(b",", b"", 1),
+            "value": header + first.replace(b",True,", b",yes,", 1) + second,
+            "twice": header + first + first,
+            "quote": header + first + b'0.45,"0.34\n'}[how]
+
+
+@pytest.mark.parametrize(("how", "why"), [
+    ("columns", "not a sweep table of this gaitbench (no band, success, feasible and 20 more "
+                "column)"),
+    ("bytes", "not a text (UTF-8) CSV file (byte 0)"),
+    ("fields", "line 3 has 24 fields, a sweep row 25"),
+    ("value", "line 2: success 'yes' is not one of 'True', 'False'"),
+    ("twice", "line 3: L=0.45 T=0.32 is on line 2 too"),
+    ("quote", "line 3 is not a CSV row"),
+])
+def test_a_damaged_partial_file_is_refused_naming_it(stand_in, monkeypatch, tmp_path, capsys,
+                                                     how, why):
+    out = tmp_path / "s"
+    content = _damaged(_interrupted(monkeypatch, out, 2), how)
+    partial = out / "sweep.partial.csv"
+    partial.write_bytes(content)
+    capsys.readouterr()
+    assert _resume_sweep(out, "--resume") == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"gaitbench: error: {partial}: {why}"), err
+    assert "cannot be resumed" in err and partial.read_bytes() == content
+
+
+def test_resume_and_overwrite_together_are_refused_and_resume_says_what_it_found(
+        stand_in, monkeypatch, tmp_path, capsys):
+    out = tmp_path / "s"
+    data = _interrupted(monkeypatch, out, 2)
+    capsys.readouterr()
+    assert _resume_sweep(out, "--resume", "--overwrite") == 2
+    assert "--resume keeps the finished cells of an interrupted sweep, --overwrite discards " \
+           "them" in capsys.readouterr().err
+    assert _resume_sweep(out) == 2  # neither: the message points at --resume
+    assert "sweep.partial.csv exists (an interrupted sweep's finished cells): pass --resume" \
+        in capsys.readouterr().err
+    assert (out / "sweep.partial.csv").read_bytes() == data
+    # finished: nothing to resume, nothing touched, the exit code the sweep's
+    assert _resume_sweep(out, "--resume") == 0
+    table = (out / "sweep.csv").read_bytes()
+    solves = len(GUESSES)
+    stamps = {p.name: p.stat().st_mtime_ns for p in out.iterdir() if p.name != LOCK_NAME}
+    capsys.readouterr()
+    assert _resume_sweep(out, "--resume") == 0
+    assert "nothing to resume: " + str(out / "sweep.csv") + " holds every cell of this sweep" \
+        in capsys.readouterr().out
+    assert {p.name: p.stat().st_mtime_ns for p in out.iterdir() if p.name != LOCK_NAME} \
+        == stamps
+    assert (out / "sweep.csv").read_bytes() == table and len(GUESSES) == solves
+    assert _resume_sweep(out, "--resume", "--lengths", "0.45:0.47:2") == 2  # another sweep
+    assert f"{out / 'sweep.csv'}: lengths is 0.45:0.47:3" in capsys.readouterr().err
+    # nothing at all: said, and the sweep starts
+    fresh = tmp_path / "fresh"
+    assert _resume_sweep(fresh, "--resume") == 0
+    assert f"nothing to resume in {fresh} (no sweep.partial.csv): starting the sweep" in \
+        capsys.readouterr().out
+    assert len(pd.read_csv(fresh / "sweep.csv")) == 6
+
+
+def test_a_kept_failure_whose_message_spans_lines_is_kept_whole(stand_in, monkeypatch,
+                                                                 tmp_path, capsys):
+    """A solver's message may hold a line end: the CSV quotes it, and the row, two lines of
+    the file, is one kept cell."""
+    def fail(problem, options, guess):
+        return SolveResult(problem.name, "collocation", False, "Maximum_Iterations_Exceeded",
+                           message="IPOPT stopped\nat max_iter", stats={"iterations": 7})
+
+    out = tmp_path / "s"
+    monkeypatch.setitem(registry._REGISTRY, "collocation",
+                        registry.MethodSpec("collocation", StandInOptions, fail))
+    calls = []
+
+    def interrupting(problem, options, guess):
+        calls.append(problem.name)
+        if len(calls) > 2:
+            raise KeyboardInterrupt
+        return fail(problem, options, guess)
+
+    monkeypatch.setitem(registry._REGISTRY, "collocation",
+                        registry.MethodSpec("collocation", StandInOptions, interrupting))
+    assert _resume_sweep(out) == 130
+    partial = (out / "sweep.partial.csv").read_bytes()
+    assert partial.count(b"\n") == 1 + 2 * 2
+    monkeypatch.setitem(registry._REGISTRY, "collocation",
+                        registry.MethodSpec("collocation", StandInOptions, fail))
+    capsys.readouterr()
+    assert _resume_sweep(out, "--resume") == 1  # every cell failed
+    assert "2 of 6 cell(s) kept, 4 to solve" in capsys.readouterr().out
+    table = (out / "sweep.csv").read_bytes()
+    lines = partial.splitlines(keepends=True)[1:]
+    kept = [lines[0] + lines[1], lines[2] + lines[3]]  # two cells, two lines each
+    assert all(row.count(b'"IPOPT stopped\n') == 1 and table.count(row) == 1 for row in kept)
+    df = pd.read_csv(out / "sweep.csv")
+    assert len(df) == 6 and (df["message"] == "IPOPT stopped\nat max_iter").all()
