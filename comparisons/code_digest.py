@@ -73,7 +73,7 @@ def _drop_assignments(tree: ast.Module, names: tuple[str, ...]) -> ast.Module:
 
 
 @functools.cache
-def _file_digest(path: Path, drop: tuple[str, ...] = ()) -> str:
+def file_digest(path: Path, drop: tuple[str, ...] = ()) -> str:
     """Digest of one source file's syntax tree without its docstrings and its module-level
     assignments to the names in ``drop`` (of its bytes if it does not parse)."""
     data = path.read_bytes()
@@ -210,7 +210,7 @@ def _digest(methods: frozenset[str]) -> str:
         files.update(_method_files(method))
     h = hashlib.sha256(versions(_NUMERICAL).encode())
     for key in sorted(files):
-        digest = _file_digest(files[key], _LABEL_TABLES.get(key, ()))
+        digest = file_digest(files[key], _LABEL_TABLES.get(key, ()))
         h.update(f"\0{key}\0{digest}".encode())
     return h.hexdigest()[:DIGEST_CHARS]
 

@@ -277,7 +277,7 @@ def sweep_key(base: Scenario, label_text: str, obstacle: float | None, lengths,
               durations) -> SweepKey:
     """The key every row of this sweep carries (``sweep_table.SweepKey``)."""
     from .code_digest import DIGEST_CHARS, label_digest
-    from .code_digest import _file_digest as source_digest
+    from .code_digest import file_digest as source_digest
 
     label = parse_label(label_text)
     code = label_digest(label.label, SPECS | {label.label: label})

@@ -9,7 +9,7 @@ from gaitbench.comparisons.specs import SPECS
 def _digest(tmp_path, name, text):
     path = tmp_path / name
     path.write_text(text)
-    return cd._file_digest(path)
+    return cd.file_digest(path)
 
 
 def test_docstrings_comments_and_layout_do_not_change_a_file_digest_but_code_does(tmp_path):
