@@ -167,6 +167,109 @@ def _batch(problem: Problem) -> _Batch:
     return cache
 
 
+def sample(problem: Problem, X: np.ndarray, Q: np.ndarray) -> dict[str, np.ndarray]:
+    """The model's quantities at K samples of a motion, by one mapped call.
+
+    Args:
+        problem: the problem whose functions are used.
+        X: (K, 2n) SI states (qa, p).
+        Q: (K, n) torques of the active joints (N m).
+
+    Returns:
+        h (K, N_h) state constraints, stage (K,) cost integrand of eq. (31) per unit t,
+        penalty (K,) that of eq. (32), power (K,) sum |dqa Q|, N_A, N_B, F_X (K,), C (K, 2)
+        swing heel, hip_x (K,), q, dq, p, tau (K, 6) as a log records them, dqa (K, n).
+    """
+    return _batch(problem).evaluate(X, Q)
+
+
+def end_state_error(problem: Problem, X: np.ndarray, dqa: np.ndarray) -> float:
+    """Largest error of eqs. (35) at the first and last of the states ``X`` (K, 2n) with
+    their velocities ``dqa`` (K, n): angles (rad) and rates (rad/s) against the scenario's
+    end states."""
+    n = problem.n
+    idx = list(problem.scenario.active)
+    return float(max(
+        np.max(np.abs(X[0, :n] - problem.x0[:n])),
+        np.max(np.abs(X[-1, :n] - problem.xf[:n])),
+        np.max(np.abs(dqa[0] - problem.start.dq[idx])),
+        np.max(np.abs(dqa[-1] - problem.end.dq[idx])),
+    ))
+
+
+def violation_families(problem: Problem, s: dict[str, np.ndarray], Q: np.ndarray,
+                       end_err: float) -> dict[str, float]:
+    """Largest violation per family (``VIOLATION_FAMILIES``) over samples ``s`` (as
+    ``sample`` gives them) with torques ``Q`` (K, n); ``end_err`` is the end_state one
+    (``end_state_error``). 0 for a family that is met."""
+    h = s["h"]
+    names = problem.h_names
+    jb = [i for i, nm in enumerate(names) if nm.startswith("q")]
+    cl = [i for i, nm in enumerate(names) if nm.startswith("clearance")]
+    pos = lambda a: float(max(0.0, np.max(a))) if np.size(a) else 0.0  # noqa: E731
+    return {
+        "end_state": float(end_err),
+        "joint_bounds": pos(h[:, jb]) if jb else 0.0,
+        "clearance": pos(h[:, cl]) if cl else 0.0,
+        "torque_box": pos(np.abs(Q) / problem.torque_max - 1.0),
+        "contact_A": pos(-s["N_A"]),
+        "contact_B": pos(-s["N_B"]),
+    }
+
+
+def merits(problem: Problem, s: dict[str, np.ndarray], Q: np.ndarray, t: np.ndarray
+           ) -> dict[str, float | tuple[float, ...]]:
+    """The figures of merit of samples ``s`` (as ``sample`` gives them) with torques ``Q``
+    (K, n) at times ``t`` (K,) spanning the swing, by the trapezoidal rule: energy_J,
+    cost, cost_penalized (``Evaluation`` fields of the same names), peak_torque,
+    min_N_A, min_N_B, mean_speed_kmh and single_support_pct."""
+    cost = _trapz(s["stage"], t)
+    hip = s["hip_x"]
+    travel = float(hip[-1] - hip[0])
+    return {
+        "energy_J": _trapz(s["power"], t),
+        "cost": cost,
+        "cost_penalized": cost + _trapz(s["penalty"], t),
+        "peak_torque": tuple(float(v) for v in np.max(np.abs(Q), axis=0)),
+        "min_N_A": float(np.min(s["N_A"])),
+        "min_N_B": float(np.min(s["N_B"])),
+        "mean_speed_kmh": 3.6 * travel / problem.duration,
+        "single_support_pct": 100.0 * travel / problem.scenario.step_length,
+    }
+
+
+def _selection(problem: Problem) -> np.ndarray:
+    """S (6, n): the full joint vector's rates from the active ones."""
+    S = np.zeros((6, problem.n))
+    for k, j in enumerate(problem.model.active):
+        S[j, k] = 1.0
+    return S
+
+
+def final_errors(problem: Problem, x_end: np.ndarray, ok: bool = True
+                 ) -> tuple[float, float, float]:
+    """(dyn_consistency, resim_heel_velocity, resim_final_state_error) of a re-simulation
+    that ended in state ``x_end`` (2n,): the final heel's distance from its target (m,
+    eq. 17), its speed (m/s) and the max-norm of (qa, dqa) minus the target end state;
+    inf each when the re-simulation failed (``ok`` False)."""
+    n = problem.n
+    idx = list(problem.scenario.active)
+    qa_end = x_end[:n]
+    heel = np.array(problem.model.points(qa_end)[2]).ravel()
+    target = np.array([problem.end_data.x, 0.0])
+    dyn = float(np.hypot(*(heel - target))) if ok else math.inf
+    dq_resim_end = np.array(problem.model.velocity(x_end)).ravel()
+    J_C = np.array(problem.model.full.foot_jacobian(problem.model.expand(qa_end))[0])
+    S = _selection(problem)
+    heel_vel = float(np.hypot(*(J_C @ S @ dq_resim_end))) if ok else math.inf
+    final_err = (
+        float(max(np.max(np.abs(qa_end - problem.xf[:n])),
+                  np.max(np.abs(dq_resim_end - problem.end.dq[idx]))))
+        if ok else math.inf
+    )
+    return dyn, heel_vel, final_err
+
+
 def hermite_states(t_nodes, x_nodes, dx_nodes, t):
     """Cubic Hermite interpolation of node states with their derivatives at times t."""
     k = np.clip(np.searchsorted(t_nodes, t, side="right") - 1, 0, len(t_nodes) - 2)
@@ -201,7 +304,7 @@ def resimulate(problem: Problem, solution: Solution, t_eval: np.ndarray):
         a, b = t_nodes[k], t_nodes[k + 1]
         sel = (t_eval >= a) & ((t_eval < b) | ((k == last) & (t_eval <= b)))
         sol = solve_ivp(f, (a, b), x, method="DOP853", rtol=RESIM_TOL, atol=RESIM_TOL,
-                        dense_output=True)
+                        dense_output=bool(sel.any()))  # the steps are the same either way
         if not sol.success or not np.all(np.isfinite(sol.y)):
             return states, x, False, f"re-simulation failed at t = {a:.4f} s: {sol.message}"
         if sel.any():
@@ -242,60 +345,22 @@ def evaluate(problem: Problem, solution: Solution) -> Evaluation:
     mesh = batch.evaluate(X, Qn)
     fine = batch.evaluate(X_fine, Q_fine)
 
-    dq_end = [mesh["dqa"][0], mesh["dqa"][-1]]
-    idx = list(problem.scenario.active)
-    end_err = max(
-        np.max(np.abs(X[0, :n] - problem.x0[:n])),
-        np.max(np.abs(X[-1, :n] - problem.xf[:n])),
-        np.max(np.abs(dq_end[0] - problem.start.dq[idx])),
-        np.max(np.abs(dq_end[1] - problem.end.dq[idx])),
-    )
-
-    def families(s, Q):
-        h = s["h"]
-        names = problem.h_names
-        jb = [i for i, nm in enumerate(names) if nm.startswith("q")]
-        cl = [i for i, nm in enumerate(names) if nm.startswith("clearance")]
-        pos = lambda a: float(max(0.0, np.max(a))) if np.size(a) else 0.0  # noqa: E731
-        return {
-            "end_state": float(end_err),
-            "joint_bounds": pos(h[:, jb]) if jb else 0.0,
-            "clearance": pos(h[:, cl]) if cl else 0.0,
-            "torque_box": pos(np.abs(Q) / problem.torque_max - 1.0),
-            "contact_A": pos(-s["N_A"]),
-            "contact_B": pos(-s["N_B"]),
-        }
-
-    v_mesh = families(mesh, Qn)
-    v_fine = families(fine, Q_fine)
+    end_err = end_state_error(problem, X, mesh["dqa"])
+    v_mesh = violation_families(problem, mesh, Qn, end_err)
+    v_fine = violation_families(problem, fine, Q_fine, end_err)
     v_fine = {k: max(v, v_mesh[k]) for k, v in v_fine.items()}
 
     resim_states, x_end, ok, msg = resimulate(problem, solution, t_fine)
-    qa_end = x_end[:n]
-    heel = np.array(problem.model.points(qa_end)[2]).ravel()
-    target = np.array([problem.end_data.x, 0.0])
-    dyn = float(np.hypot(*(heel - target))) if ok else math.inf
-    dq_resim_end = np.array(problem.model.velocity(x_end)).ravel()
-    J_C = np.array(problem.model.full.foot_jacobian(problem.model.expand(qa_end))[0])
-    S = np.zeros((6, n))
-    for k, j in enumerate(problem.model.active):
-        S[j, k] = 1.0
-    heel_vel = float(np.hypot(*(J_C @ S @ dq_resim_end))) if ok else math.inf
-    final_err = (
-        float(max(np.max(np.abs(qa_end - problem.xf[:n])),
-                  np.max(np.abs(dq_resim_end - problem.end.dq[idx]))))
-        if ok else math.inf
-    )
+    dyn, heel_vel, final_err = final_errors(problem, x_end, ok)
     resim_dq = np.array([np.array(problem.model.velocity(x)).ravel() for x in resim_states]) \
         if ok else np.full((len(t_fine), n), np.nan)
+    S = _selection(problem)
+    fom = merits(problem, fine, Q_fine, t_fine)
 
-    cost = _trapz(fine["stage"], t_fine)
-    hip = fine["hip_x"]
-    travel = float(hip[-1] - hip[0])
     return Evaluation(
-        energy_J=_trapz(fine["power"], t_fine),
-        cost=cost,
-        cost_penalized=cost + _trapz(fine["penalty"], t_fine),
+        energy_J=fom["energy_J"],
+        cost=fom["cost"],
+        cost_penalized=fom["cost_penalized"],
         max_violation=max(v_fine.values()),
         violations=v_fine,
         max_violation_mesh=max(v_mesh.values()),
@@ -303,11 +368,11 @@ def evaluate(problem: Problem, solution: Solution) -> Evaluation:
         dyn_consistency=dyn,
         resim_final_state_error=final_err,
         resim_heel_velocity=heel_vel,
-        peak_torque=tuple(float(v) for v in np.max(np.abs(Q_fine), axis=0)),
-        min_N_A=float(np.min(fine["N_A"])),
-        min_N_B=float(np.min(fine["N_B"])),
-        mean_speed_kmh=3.6 * travel / T,
-        single_support_pct=100.0 * travel / problem.scenario.step_length,
+        peak_torque=fom["peak_torque"],
+        min_N_A=fom["min_N_A"],
+        min_N_B=fom["min_N_B"],
+        mean_speed_kmh=fom["mean_speed_kmh"],
+        single_support_pct=fom["single_support_pct"],
         resim_ok=ok,
         resim_message=msg,
         fine={
