@@ -101,17 +101,21 @@ def feasible(violations: dict[str, float], dyn_consistency: float) -> bool:
 
 
 class _Batch:
-    """Mapped (vectorised) model functions of one problem, built once."""
+    """Mapped (vectorised) model functions of one problem, built once.
+
+    ``rates`` gives every sampled quantity from the angles, their rates and the torques;
+    ``sample`` is the same along the Hamiltonian state, the rates being M_r^-1 p.
+    """
 
     def __init__(self, problem: Problem):
         m = problem.model
         n = m.n
-        x = ca.SX.sym("x", 2 * n)
+        qa = ca.SX.sym("qa", n)
+        dq = ca.SX.sym("dqa", n)
         Q = ca.SX.sym("Q", n)
-        dq = m.velocity(x)
-        ddq = m.forward_dynamics(x[:n], dq, Q)
-        NA, NB, FX = m.contact(x[:n], dq, ddq, Q)
-        q6 = m.q_full(x[:n])
+        ddq = m.forward_dynamics(qa, dq, Q)
+        NA, NB, FX = m.contact(qa, dq, ddq, Q)
+        q6 = m.q_full(qa)
         S = np.zeros((6, n))
         for k, j in enumerate(m.active):
             S[j, k] = 1.0
@@ -121,25 +125,33 @@ class _Batch:
         p6 = ca.mtimes(full.mass_matrix(q6), dq6)
         tau6 = ca.mtimes(full.mass_matrix(q6), ddq6) + full.bias(q6, dq6)  # holding torques
         tau6 = ca.vertcat(*[Q[m.active.index(j)] if j in m.active else tau6[j] for j in range(6)])
-        _, _, C, _, _ = m.points(x[:n])
-        O = m.points(x[:n])[0]
+        _, _, C, _, _ = m.points(qa)
+        O = m.points(qa)[0]
         rows = [
-            problem.state_constraints(x[:n]),
+            problem.state_constraints(qa),
             problem.stage_cost(Q),
-            problem.penalty(x[:n]) / m.scaling.time,
+            problem.penalty(qa) / m.scaling.time,
             ca.sum1(ca.fabs(dq * Q)),
             NA, NB, FX, C, O[0, 2],
         ]
         out = ca.vertcat(*rows)
         self.n_h = problem.state_constraints.size1_out(0)
-        self.sample = ca.Function("sample", [x, Q], [out, q6, dq6, p6, tau6, dq])
+        self.rates = ca.Function("rates", [qa, dq, Q], [out, q6, dq6, p6, tau6, dq])
+        x = ca.SX.sym("x", 2 * n)
+        self.sample = ca.Function("sample", [x, Q], self.rates(x[:n], m.velocity(x), Q))
         self.rhs = m.rhs
         self.problem = problem
 
     def evaluate(self, X: np.ndarray, Qs: np.ndarray) -> dict[str, np.ndarray]:
         K = X.shape[0]
-        F = self.sample.map(K)
-        out, q6, dq6, p6, tau6, dq = (np.array(v) for v in F(X.T, Qs.T))
+        return self._named(self.sample.map(K)(X.T, Qs.T))
+
+    def evaluate_rates(self, qa: np.ndarray, dqa: np.ndarray, Qs: np.ndarray
+                       ) -> dict[str, np.ndarray]:
+        return self._named(self.rates.map(qa.shape[0])(qa.T, dqa.T, Qs.T))
+
+    def _named(self, values) -> dict[str, np.ndarray]:
+        out, q6, dq6, p6, tau6, dq = (np.array(v) for v in values)
         h = self.n_h
         return {
             "h": out[:h].T,
@@ -172,7 +184,7 @@ def sample(problem: Problem, X: np.ndarray, Q: np.ndarray) -> dict[str, np.ndarr
 
     Args:
         problem: the problem whose functions are used.
-        X: (K, 2n) SI states (qa, p).
+        X: (K, 2n) SI states (qa, p); the rates are M_r(qa)^-1 p.
         Q: (K, n) torques of the active joints (N m).
 
     Returns:
@@ -183,10 +195,18 @@ def sample(problem: Problem, X: np.ndarray, Q: np.ndarray) -> dict[str, np.ndarr
     return _batch(problem).evaluate(X, Q)
 
 
+def sample_rates(problem: Problem, qa: np.ndarray, dqa: np.ndarray, Q: np.ndarray
+                 ) -> dict[str, np.ndarray]:
+    """``sample`` from the angles ``qa`` (K, n) and their rates ``dqa`` (K, n) instead of
+    the state: the same expressions, so a log's q, dq and tau (the evaluator's fine grid)
+    give back its numbers bit for bit."""
+    return _batch(problem).evaluate_rates(qa, dqa, Q)
+
+
 def end_state_error(problem: Problem, X: np.ndarray, dqa: np.ndarray) -> float:
-    """Largest error of eqs. (35) at the first and last of the states ``X`` (K, 2n) with
-    their velocities ``dqa`` (K, n): angles (rad) and rates (rad/s) against the scenario's
-    end states."""
+    """Largest error of eqs. (35) at the first and last of the states ``X`` (K, 2n; only
+    the angles, the first n columns, are read) with their rates ``dqa`` (K, n): angles
+    (rad) and rates (rad/s) against the scenario's end states."""
     n = problem.n
     idx = list(problem.scenario.active)
     return float(max(
