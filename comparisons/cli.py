@@ -258,8 +258,15 @@ def _add_inspect(sub) -> None:
         "inspect", help="summarise MCAP run logs (delegates to gaitbench.logs.inspect)",
         formatter_class=_formatter,
         description="Summarise MCAP run logs: metadata, topics, message counts; export topics "
-        "to CSV or plot them.",
-        epilog="examples:\n  gaitbench inspect runs/paper/logs/table1__pmp.mcap\n",
+        "to CSV or plot them; or recheck them: re-derive the evaluator's numbers from each "
+        "log alone and compare them with the ones it reports.",
+        epilog="examples:\n  gaitbench inspect runs/paper/logs/table1__pmp.mcap\n"
+        "  gaitbench inspect FILE --export csv out/     every topic as CSV\n"
+        "  gaitbench inspect --recheck runs/paper/logs/*.mcap\n"
+        "                                               recompute E, J, N_A, N_B, the "
+        "violations,\n"
+        "                                               the verdict and the dynamic "
+        "consistency\n",
     )
     try:
         from gaitbench.logs import inspect as log_inspect
@@ -275,7 +282,8 @@ def _cmd_inspect(args) -> int:
         from gaitbench.logs.inspect import run_inspect
     except ImportError as exc:
         raise UsageError(f"inspect: gaitbench.logs.inspect is not available ({exc})") from None
-    kwargs = {k: getattr(args, k) for k in ("export_csv", "plot") if hasattr(args, k)}
+    kwargs = {k: getattr(args, k) for k in ("export_csv", "plot", "recheck")
+              if hasattr(args, k)}
     return run_inspect(args.files, out=sys.stdout, **kwargs)
 
 

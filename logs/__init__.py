@@ -1,5 +1,7 @@
 """Every solve as one MCAP file: written by ``write_log``, read back by ``read``, summarised
-by ``gaitbench inspect`` (``gaitbench.logs.inspect``). The file layout is in ``layout``."""
+by ``gaitbench inspect`` (``gaitbench.logs.inspect``) and re-derived from its own samples by
+``gaitbench inspect --recheck`` (``gaitbench.logs.recheck``). The file layout is in
+``layout``."""
 
 from .encoding import SCHEMA_VERSION
 from .errors import LogError

@@ -1,4 +1,5 @@
-"""``gaitbench inspect FILE...``: a readable summary of run logs, CSV export, quick-look plot.
+"""``gaitbench inspect FILE...``: a readable summary of run logs, CSV export, quick-look plot,
+and ``--recheck``: the evaluator's numbers re-derived from each log alone (``recheck``).
 
 The ``gaitbench`` command wires ``add_arguments`` and ``run_inspect`` into its ``inspect``
 sub-command; ``python -m gaitbench.logs.inspect`` runs the same thing on its own.
@@ -31,6 +32,9 @@ from .encoding import dumps, schema
 from .errors import LogError
 from .layout import FOXGLOVE_TOPICS, TOPICS
 from .reader import RunLog, read, time_range
+from .recheck import load as load_whole
+from .recheck import recheck as recheck_log
+from .recheck import table as recheck_table
 
 
 class _ExportAction(argparse.Action):
@@ -43,8 +47,23 @@ class _ExportAction(argparse.Action):
         namespace.export_csv = folder
 
 
+RECHECK_HELP = (
+    "instead of the summary, re-derive from each log alone the evaluator's E, J, J_r, "
+    "N_A/N_B/F_X at every sample, peak torque, violation per constraint family, mean speed, "
+    "P and feasibility verdict (the logged samples through the evaluator's own functions: "
+    "tolerance 1e-9 of each quantity's scale, for round-off; where the log was written they "
+    "agree bit for bit), and re-simulate the logged torques for the dynamic consistency "
+    "(straight lines between the samples, not the method's own interpolant: tolerance 1e-8 "
+    "m plus 3x the change that re-simulating under every other sample makes; measured "
+    "differences, 5e-14 to 6e-6 m on converged runs, in gaitbench.logs.recheck). Prints "
+    "logged | recomputed | difference | tolerance | agrees per quantity; exit 0 when all "
+    "agree, 1 when one disagrees (named), 2 for a damaged file or one with no motion to "
+    "recheck")
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Add ``files``, ``--export csv DIR`` (-> ``export_csv``) and ``--plot`` to ``parser``."""
+    """Add ``files``, ``--export csv DIR`` (-> ``export_csv``), ``--plot`` and ``--recheck``
+    to ``parser``."""
     parser.add_argument("files", nargs="+", metavar="FILE", help="MCAP run logs")
     parser.add_argument("--export", nargs=2, metavar=("csv", "DIR"), action=_ExportAction,
                         dest="export_csv", default=None,
@@ -54,6 +73,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "attached scenario file and the embedded schemas (schemas/)")
     parser.add_argument("--plot", action="store_true",
                         help="write a quick-look PNG of q, torques and N_A/N_B next to each log")
+    parser.add_argument("--recheck", action="store_true", help=RECHECK_HELP)
 
 
 def _fmt(v: Any) -> str:
@@ -271,18 +291,23 @@ def plot(log: RunLog, path: Path | None = None) -> Path | None:
 
 
 def run_inspect(files: list[str], export_csv: str | None = None, plot: bool = False,
-                out: TextIO = sys.stdout, err: TextIO | None = None) -> int:
-    """Summarise each log; optionally export CSV and write quick-look plots.
+                recheck: bool = False, out: TextIO = sys.stdout,
+                err: TextIO | None = None) -> int:
+    """Summarise (or recheck) each log; optionally export CSV and write quick-look plots.
 
     Args:
         files: MCAP logs.
         export_csv: folder for the CSV export (None: no export).
         plot: write ``<log>.png`` next to each log.
+        recheck: print each log's recheck table (``recheck.recheck``) instead of its
+            summary; the log is first checked whole (``reader.check``).
         out: where summaries go; err: where problems go (default stderr).
 
     Returns:
-        0 if every file was read, 2 (bad input, as every ``gaitbench`` command) if any was
-        not: each failure is reported and the other files are still summarised.
+        0 if every file was read (and, with ``recheck``, every quantity agrees), 1 if a
+        recheck disagrees, 2 (bad input, as every ``gaitbench`` command) if a file could
+        not be read or rechecked: each failure is reported and the other files are still
+        summarised.
     """
     err = err if err is not None else sys.stderr
     if export_csv is not None and Path(export_csv).exists() and not Path(export_csv).is_dir():
@@ -292,14 +317,22 @@ def run_inspect(files: list[str], export_csv: str | None = None, plot: bool = Fa
     status = 0
     for i, name in enumerate(files):
         try:
-            log = read(name)
+            if recheck:
+                log = load_whole(name)
+                rc = recheck_log(log)
+                text, disagrees = recheck_table(rc), bool(rc.disagreements)
+            else:
+                log = read(name)
+                text, disagrees = summary(log), False
         except LogError as exc:
             print(f"gaitbench: error: {exc}", file=err)
             status = 2
             continue
         if i:
             print(file=out)
-        print(summary(log), file=out)
+        print(text, file=out)
+        if disagrees:
+            status = max(status, 1)
         if export_csv is not None:
             print(f"  exported   {_export(log, Path(export_csv))}", file=out)
         if plot:
@@ -317,7 +350,8 @@ def main(argv: list[str] | None = None) -> int:
                                      description=__doc__.splitlines()[0])
     add_arguments(parser)
     args = parser.parse_args(argv)
-    return run_inspect(args.files, export_csv=args.export_csv, plot=args.plot)
+    return run_inspect(args.files, export_csv=args.export_csv, plot=args.plot,
+                       recheck=args.recheck)
 
 
 if __name__ == "__main__":

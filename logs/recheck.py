@@ -1,0 +1,536 @@
+"""``gaitbench inspect --recheck FILE...``: the evaluator's headline numbers re-derived from
+a log alone and compared with the numbers it reports (which the results table copies).
+
+What is re-derived, and from what:
+
+- The problem, from the ``scenario`` metadata record (every resolved parameter;
+  ``scenario_from_record`` inverts ``Scenario.to_dict``). The record is what the evaluator
+  used; the attached file is the one the scenario was read from, which a scenario changed
+  in Python (``dataclasses.replace``) no longer matches, so it is the fallback for a log
+  without a usable record and otherwise a cross-check named in the table's head.
+- From the fine-grid samples (/biped/state q, dq; /biped/torque tau), by the evaluator's
+  own functions (``problems.evaluator.sample_rates``, ``end_state_error``,
+  ``violation_families``, ``merits``): the energy E, the costs J and J_r, the normal
+  forces N_A, N_B and F_X (against every logged /biped/contact sample) and their minima,
+  the momenta M(q) dq (against the logged p), the peak torque, the largest violation of
+  each constraint family and of all, the mean speed and P; then the feasibility verdict
+  (``evaluator.infeasibilities``) of the recomputed numbers, which must be the logged
+  one's with the same failed checks. A family's violation is the larger of the fine
+  grid's and the method's nodes'; the nodes are not in the log, so their part is the
+  logged ``violations_mesh`` (the row's note says when it decides the value).
+- By re-simulation (``evaluator.resimulate``: interval by interval, DOP853 at 1e-10) from
+  the scenario's initial state under the logged torques, straight lines between samples:
+  the dynamic consistency (final heel's distance to its target), the final heel speed and
+  the final state error (``evaluator.final_errors``); the run record's copies of energy_J,
+  cost, max_violation and dyn_consistency, when they differ from the evaluation record's,
+  get rows of their own.
+
+Tolerances, and the measurements behind them (40 logs: table1, table2, obstacle,
+table3_heel_up, table4_swing_ankle, table5_flexed_knee x collocation-paper, -hard-trap,
+-hard-hs, pmp, scp; pmp-continuation on table1, obstacle, table4; -hard-lgr, -hard-hs:N=30
+and -hard-trap:N=30 on table1 and the obstacle; the smoke suite's run; 2026-12-21):
+
+- Computed from the samples: ``ROUNDOFF_REL`` = 1e-9 of the quantity's scale (the logged
+  value; a series' largest logged magnitude; forces at least BIP's weight), ``TOLERANCES``.
+  The logged q, dq and tau are the evaluator's own fine-grid inputs (JSON floats
+  round-trip exactly), and on all 40 logs every such quantity came back bit for bit:
+  difference 0. The tolerance is for a log rechecked elsewhere (other libm, CasADi or
+  numpy): inputs one rounding apart, the momenta p read back through M_r(q)^-1 instead of
+  the rates, moved the forces by up to 3e-8 N (3.5e-11 of BIP's weight, on
+  table5_flexed_knee), E by 2.5e-13 relative and the rates by 3.3e-10 rad/s; 1e-9 is 30x
+  that and 1e7 times below a 1 % change.
+- Re-simulated: the evaluator integrated under the method's own torque interpolant
+  (Hermite-Simpson's quadratics, LGR's polynomials, PMP's costate law), the recheck under
+  straight lines between the 2001 samples, so the two differ by that interpolation error
+  (integrating the method's own interpolant over the same 2000 intervals reproduces the
+  logged dyn_consistency to 1.3e-11 m; 10x denser samples shrink the difference 100x).
+  Measured |recomputed - logged dyn_consistency|: 5e-14 to 6e-11 m where the method's
+  interpolant is linear with nodes on the samples (trapezoidal N = 50, scp), 1e-7 to
+  4e-7 m for trapezoidal N = 30 (nodes between samples), 1e-10 to 1.9e-6 m for
+  Hermite-Simpson and PMP, 6e-7 and 6.2e-6 m for LGR, and on failed runs 2.9e-3 m
+  (table4 Hermite-Simpson, infeasible problem), 1.8e-2 m and 0.13 m (pmp-continuation's
+  diverged motions, 1.04 m and 0.38 m from their targets). No fixed tolerance fits both
+  ends, so each log measures its own: the recheck re-simulates again under every other
+  sample, and for an error of order h^p its own error is 1/(2^p - 1) of the change that
+  makes. Measured ratios: 0.07-0.40 for the dynamic consistency with smooth torques
+  (p = 2, expected 1/3; up to 0.96 for the heel speed and final state), 1.03-1.21 for LGR
+  on the obstacle (torques that jump between samples, p = 1), up to 1.48 on the diverged
+  runs. The tolerance is ``RESIM_FLOOR`` (1e-8 m, 1e-7 m/s, 1e-6 rad and rad/s: the two
+  integrations' own error, measured up to 6e-11 m, 7e-10 m/s, 1e-8) plus
+  ``RESIM_SAFETY`` = 3 times that change: every measured log agrees with margin 2, and
+  on the converged runs the dyn_consistency tolerance came to 1e-8 to 1.8e-5 m, at most
+  1/50 of the feasibility bound ``DYNAMICS_TOL`` (1 mm).
+
+``gaitbench inspect --recheck`` (``inspect.run_inspect``) exits 0 when every quantity of
+every log agrees, 1 when one disagrees (the table's last line names it), 2 when a file
+cannot be rechecked (damaged, not a gaitbench log, no motion or no evaluation: nothing to
+recheck, or no scenario to rebuild the problem from), each reported as
+``gaitbench: error: FILE: ...``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import tomllib
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gaitbench.problems import GaitbenchError, Problem, Scenario, Solution
+from gaitbench.problems import evaluator as ev
+from gaitbench.problems.biped import BIP, GRAVITY
+from gaitbench.problems.scenario import PaperReference, Penalty, parse_scenario
+
+from .errors import LogError
+from .reader import RunLog, check, read
+
+
+class RecheckError(LogError):
+    """A readable log that cannot be rechecked: no motion, no evaluation, or a scenario
+    that cannot be rebuilt (the message names the file and says why)."""
+
+
+@dataclass(frozen=True)
+class Tolerance:
+    """How far a recomputed number may be from the logged one: ``abs + rel * scale``."""
+
+    rel: float
+    """Relative part, of the quantity's scale (``of``)."""
+    abs: float
+    """Absolute floor, in the quantity's unit."""
+
+    def of(self, scale: float) -> float:
+        """The allowed |difference| for a quantity of magnitude ``scale`` (the logged
+        value, or the largest logged value of a series)."""
+        return self.abs + self.rel * abs(scale) if math.isfinite(scale) else self.abs
+
+
+ROUNDOFF_REL = 1e-9
+"""Relative tolerance of a quantity computed from the same samples by the same formula."""
+
+_WEIGHT_N = BIP.total_mass * GRAVITY
+TOLERANCES: dict[str, Tolerance] = {
+    "energy_J": Tolerance(ROUNDOFF_REL, 1e-12),
+    "cost": Tolerance(ROUNDOFF_REL, 1e-15),
+    "force": Tolerance(ROUNDOFF_REL, ROUNDOFF_REL * _WEIGHT_N),
+    "momentum": Tolerance(ROUNDOFF_REL, 1e-12),
+    "torque": Tolerance(ROUNDOFF_REL, 1e-12),
+    "violation": Tolerance(ROUNDOFF_REL, 1e-12),
+    "speed": Tolerance(ROUNDOFF_REL, 1e-12),
+}
+"""Tolerance per kind of quantity computed from the samples (module docstring: what was
+measured). The contact families' violations (N) take "force"'s."""
+
+RESIM_FLOOR: dict[str, float] = {
+    "dyn_consistency": 1e-8,
+    "resim_heel_velocity": 1e-7,
+    "resim_final_state_error": 1e-6,
+}
+"""Part of a re-simulated number's tolerance that does not depend on the motion: the two
+integrations' own error (DOP853 at ``evaluator.RESIM_TOL``), in m, m/s and rad, rad/s."""
+
+RESIM_SAFETY = 3.0
+"""A re-simulated number may differ from the logged one by ``RESIM_FLOOR`` plus this many
+times the change that re-simulating under every other sample makes (module docstring)."""
+
+
+@dataclass(frozen=True)
+class Check:
+    """One row of a recheck table."""
+
+    quantity: str
+    """What is compared, with its unit (the ``Evaluation`` field name first)."""
+    logged: float | str
+    """The value the log reports (nan when it reports none)."""
+    recomputed: float | str
+    """The value re-derived from the log's samples."""
+    tolerance: float | None
+    """Largest |difference| that agrees (None: the two must be equal, for a verdict)."""
+    note: str = ""
+    """Where the compared value was decided (a sample time, the nodes), or empty."""
+
+    @property
+    def difference(self) -> float | None:
+        """recomputed - logged (None for a verdict; nan when either is not finite)."""
+        if self.tolerance is None:
+            return None
+        a, b = float(self.logged), float(self.recomputed)
+        return b - a if math.isfinite(a) and math.isfinite(b) else math.nan
+
+    @property
+    def agrees(self) -> bool:
+        """Within tolerance (equal for a verdict; both non-finite counts as equal)."""
+        if self.tolerance is None:
+            return self.logged == self.recomputed
+        a, b = float(self.logged), float(self.recomputed)
+        if not (math.isfinite(a) and math.isfinite(b)):
+            return math.isfinite(a) == math.isfinite(b)
+        return abs(b - a) <= self.tolerance
+
+
+@dataclass(frozen=True)
+class Recheck:
+    """The recheck of one log."""
+
+    path: Path
+    """The log."""
+    head: str
+    """Scenario, method, status, where the problem came from, the samples."""
+    checks: tuple[Check, ...]
+    """One per quantity, in the table's order."""
+
+    @property
+    def disagreements(self) -> tuple[str, ...]:
+        """The quantities that do not agree."""
+        return tuple(c.quantity for c in self.checks if not c.agrees)
+
+
+def _tupled(v: Any) -> Any:
+    return tuple(_tupled(x) for x in v) if isinstance(v, list) else v
+
+
+def _nan(v: Any) -> Any:
+    return math.nan if v is None else v
+
+
+def scenario_from_record(record: dict[str, Any], where: str) -> Scenario:
+    """The ``Scenario`` of a log's ``scenario`` record (the inverse of ``to_dict``: joints
+    1-based there, JSON lists for tuples, null for nan).
+
+    Raises:
+        RecheckError: a field is missing, unknown or invalid (named with ``where``).
+    """
+    known = {f.name for f in fields(Scenario)}
+    unknown = sorted(set(record) - known)
+    if unknown:
+        raise RecheckError(f"{where}: record 'scenario' has unknown field(s) {unknown}")
+    d = {k: _tupled(v) for k, v in record.items()}
+    try:
+        if "active" in d:
+            d["active"] = tuple(int(j) - 1 for j in d["active"])
+        if "bounds" in d:
+            d["bounds"] = {int(k) - 1: tuple(v) for k, v in record["bounds"].items()}
+        if "hip_speed" in d:
+            d["hip_speed"] = _nan(d["hip_speed"])
+        if "penalty" in d:
+            d["penalty"] = Penalty(**record["penalty"])
+        if "paper" in d:
+            d["paper"] = PaperReference(**{k: _nan(v) for k, v in record["paper"].items()})
+        return Scenario(**d)
+    except (TypeError, ValueError, AttributeError, GaitbenchError) as exc:
+        raise RecheckError(f"{where}: record 'scenario' does not rebuild a scenario "
+                           f"({type(exc).__name__}: {exc})") from None
+
+
+def _attached(log: RunLog) -> tuple[str, Scenario] | None:
+    """(name, scenario) of the attached scenario: the TOML file it was read from, or the
+    JSON of its record when it was built in Python; None without a readable one."""
+    for name, data in log.attachments.items():
+        where = f"{log.path}: attachment {name}"
+        try:
+            if name.endswith(".toml"):
+                return name, parse_scenario(tomllib.loads(data.decode("utf-8")), where)
+            if name.endswith(".json"):
+                return name, scenario_from_record(json.loads(data), where)
+        except (ValueError, GaitbenchError):  # UnicodeDecodeError, TOMLDecodeError, JSON's
+            return None
+    return None
+
+
+def problem_of(log: RunLog) -> tuple[Problem, str]:
+    """The log's problem and a phrase saying where it was rebuilt from.
+
+    Raises:
+        RecheckError: neither the ``scenario`` record nor an attached scenario file
+            rebuilds a problem.
+    """
+    attached = _attached(log)
+    record = log.metadata.get("scenario")
+    why = ""
+    if record:
+        try:
+            sc = scenario_from_record(record, str(log.path))
+        except RecheckError as exc:
+            sc, why = None, str(exc)
+        if sc is not None:
+            origin = "the 'scenario' record"
+            if attached is not None:
+                same = attached[1].digest() == sc.digest()
+                origin += (f" (the attached {attached[0]} is the same scenario)" if same else
+                           f" (the attached {attached[0]} differs: a scenario changed "
+                           "after it was read)")
+            return _problem(log, sc), origin
+    if attached is None:
+        raise RecheckError(why or f"{log.path}: cannot rebuild the problem: the log has no "
+                           "'scenario' record and no attached scenario file")
+    return _problem(log, attached[1]), f"the attached {attached[0]} (no usable record)"
+
+
+def _problem(log: RunLog, sc: Scenario) -> Problem:
+    try:
+        return Problem(sc)
+    except GaitbenchError as exc:
+        raise RecheckError(f"{log.path}: the logged scenario gives no problem: {exc}") from None
+
+
+@dataclass(frozen=True)
+class _Samples:
+    """The logged fine grid of one log, active joints only where the state is built."""
+
+    t: np.ndarray
+    """(K,) sample times (s)."""
+    qa: np.ndarray
+    """(K, n) angles of the active joints (rad)."""
+    dqa: np.ndarray
+    """(K, n) their rates (rad/s)."""
+    p: np.ndarray
+    """(K, 6) the logged momenta M(q) dq of all six joints."""
+    Q: np.ndarray
+    """(K, n) torques of the active joints (N m)."""
+    contact: dict[str, np.ndarray]
+    """N_A, N_B, F_X (K,) as logged (N)."""
+
+
+def _require_motion(log: RunLog) -> None:
+    """Refuse a log with nothing to recheck: no motion, or no evaluator's verdict on it.
+
+    Raises:
+        RecheckError: saying which.
+    """
+    run = log.run
+    state = log.topics.get("/biped/state")
+    if state is None or state.empty:
+        why = str(run.get("message") or "").strip().splitlines()
+        raise RecheckError(f"{log.path}: nothing to recheck: the log records no motion (run "
+                           f"status {run.get('status')!r}" + (f": {why[0]}" if why else "")
+                           + ")")
+    if not log.metadata.get("evaluation") or run.get("motion_source") != "evaluator":
+        raise RecheckError(
+            f"{log.path}: nothing to recheck: the log has no evaluation (its motion is "
+            f"from {run.get('motion_source')!r}, not the evaluator's fine grid)")
+
+
+def _samples(log: RunLog, problem: Problem) -> _Samples:
+    """The fine-grid samples of a log with motion (``_require_motion``) as arrays.
+
+    Raises:
+        RecheckError: the motion topics do not line up or lack a column.
+    """
+    state = log.topics["/biped/state"]
+    torque = log.topics.get("/biped/torque")
+    contact = log.topics.get("/biped/contact")
+    t = state["t"].to_numpy(dtype=float)
+    for topic, df in (("/biped/torque", torque), ("/biped/contact", contact)):
+        if df is None or len(df) != len(t) or not np.array_equal(df["t"].to_numpy(float), t):
+            raise RecheckError(f"{log.path}: topic {topic} does not have one message per "
+                               "/biped/state sample at the same times")
+    if len(t) < 2 or np.any(np.diff(t) <= 0):
+        raise RecheckError(f"{log.path}: /biped/state times are not strictly increasing")
+    act = [j + 1 for j in problem.model.active]
+
+    def cols(df, prefix, joints):
+        try:
+            return df[[f"{prefix}{j}" for j in joints]].to_numpy(dtype=float)
+        except KeyError as exc:
+            raise RecheckError(f"{log.path}: a motion topic lacks column {exc}") from None
+
+    forces = cols(contact, "", ("N_A", "N_B", "F_X"))
+    return _Samples(
+        t=t, qa=cols(state, "q_", act), dqa=cols(state, "dq_", act),
+        p=cols(state, "p_", range(1, 7)), Q=cols(torque, "tau_", act),
+        contact={k: forces[:, i] for i, k in enumerate(("N_A", "N_B", "F_X"))},
+    )
+
+
+def linear_torque(t: np.ndarray, Q: np.ndarray):
+    """t -> (n,) torques, straight lines between the samples ``Q`` (K, n) at times ``t``."""
+    slope = np.diff(Q, axis=0) / np.diff(t)[:, None]
+    last = len(t) - 2
+
+    def torque(s: float) -> np.ndarray:
+        k = min(max(int(np.searchsorted(t, s, side="right")) - 1, 0), last)
+        return Q[k] + (s - t[k]) * slope[k]
+
+    return torque
+
+
+def _resimulated(problem: Problem, s: _Samples):
+    """The end errors (``evaluator.final_errors``) of the re-simulation under the torque
+    samples and under every other sample (the first and last always kept).
+
+    Returns:
+        (errors under all samples, errors under every other sample, ok, message).
+    """
+    out = []
+    K = len(s.t)
+    for keep in (np.arange(K), np.unique(np.r_[np.arange(0, K, 2), K - 1])):
+        t, Q = s.t[keep], s.Q[keep]
+        x = np.hstack([s.qa[keep], s.p[keep][:, list(problem.model.active)]])
+        sol = Solution(t, x, Q, linear_torque(t, Q), "linear")
+        _, x_end, ok, msg = ev.resimulate(problem, sol, t[-1:])
+        out.append(ev.final_errors(problem, x_end, ok))
+        if not ok:
+            return out[0], out[0], False, msg
+    return out[0], out[1], True, ""
+
+
+def _num(v: Any) -> float:
+    try:
+        return float(v)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def _series(name: str, unit: str, logged: np.ndarray, recomputed: np.ndarray, t: np.ndarray,
+            tol: Tolerance) -> Check:
+    """The sample of a recomputed series furthest from the logged one: the row shows both
+    values there; the tolerance scales with the series' largest logged magnitude (the
+    round-off of a force near zero is that of the forces summed into it)."""
+    diff = np.abs(recomputed - logged)
+    diff = np.where(np.isnan(diff), np.inf, diff)
+    k = np.unravel_index(int(np.argmax(diff)), diff.shape)
+    if diff[k] == 0:
+        where = f"all {logged.size} samples equal"
+    else:
+        where = f"worst of {logged.size} samples: t = {t[k[0]]:.6g} s" + (
+            f", column {k[1] + 1}" if logged.ndim == 2 else "")
+    finite = logged[np.isfinite(logged)]
+    scale = float(np.max(np.abs(finite))) if finite.size else math.nan
+    return Check(f"{name} ({unit})", float(logged[k]), float(recomputed[k]), tol.of(scale),
+                 where)
+
+
+def _verdict(violations: dict[str, Any], dyn: Any) -> str:
+    failed = ev.infeasibilities(violations, _num(dyn))
+    return "feasible" if not failed else "infeasible: " + ", ".join(n for n, _, _ in failed)
+
+
+def recheck(log: RunLog) -> Recheck:
+    """Re-derive the evaluator's numbers from ``log``'s samples (module docstring).
+
+    Raises:
+        RecheckError: the log cannot be rechecked: no motion or evaluation, no scenario
+            to rebuild the problem from, or motion topics that do not line up.
+    """
+    _require_motion(log)
+    problem, origin = problem_of(log)
+    s = _samples(log, problem)
+    logged = log.metadata["evaluation"]
+    run = log.run
+    # the logged q, dq, tau are the evaluator's own fine-grid inputs, bit for bit
+    fine = ev.sample_rates(problem, s.qa, s.dqa, s.Q)
+    end_err = ev.end_state_error(problem, s.qa, s.dqa)
+    fams = ev.violation_families(problem, fine, s.Q, end_err)
+    mesh = logged.get("violations_mesh") or {}
+    fom = ev.merits(problem, fine, s.Q, s.t)
+
+    checks: list[Check] = []
+
+    def scalar(key: str, unit: str, value: float, kind: str, note: str = ""):
+        lv = _num(logged.get(key))
+        checks.append(Check(f"{key} ({unit})", lv, float(value), TOLERANCES[kind].of(lv), note))
+
+    scalar("energy_J", "J", fom["energy_J"], "energy_J")
+    scalar("cost", "J of eq. 31", fom["cost"], "cost")
+    scalar("cost_penalized", "J_r of eq. 32", fom["cost_penalized"], "cost")
+    for key in ("N_A", "N_B", "F_X"):
+        checks.append(_series(key, "N", s.contact[key], fine[key], s.t, TOLERANCES["force"]))
+    scalar("min_N_A", "N", fom["min_N_A"], "force")
+    scalar("min_N_B", "N", fom["min_N_B"], "force")
+    checks.append(_series("p = M(q) dq", "kg m^2/s", s.p, fine["p"], s.t,
+                          TOLERANCES["momentum"]))
+    peaks = np.array([_num(v) for v in logged.get("peak_torque") or []], dtype=float)
+    if peaks.shape == (problem.n,):
+        k = int(np.argmax(np.abs(np.asarray(fom["peak_torque"]) - peaks)))
+        checks.append(Check("peak_torque (N m)", float(peaks[k]), fom["peak_torque"][k],
+                            TOLERANCES["torque"].of(float(peaks[k])),
+                            f"worst of {problem.n} active joints: joint "
+                            f"{problem.model.active[k] + 1}"))
+    else:
+        checks.append(Check("peak_torque (N m)", math.nan, max(fom["peak_torque"]), 0.0,
+                            f"the log gives {len(peaks)} values for {problem.n} joints"))
+    families = {}
+    units = {"end_state": "rad, rad/s", "joint_bounds": "rad", "clearance": "m",
+             "torque_box": "of Q_max", "contact_A": "N", "contact_B": "N"}
+    logged_fams = logged.get("violations") or {}
+    for fam in ev.VIOLATION_FAMILIES:
+        node = _num(mesh.get(fam))
+        value = max(fams[fam], node) if math.isfinite(node) else fams[fam]
+        families[fam] = value
+        note = "" if value == fams[fam] else f"the nodes' (logged), fine grid {fams[fam]:.3g}"
+        lv = _num(logged_fams.get(fam))
+        kind = "force" if fam.startswith("contact") else "violation"
+        checks.append(Check(f"violation {fam} ({units[fam]})", lv, value,
+                            TOLERANCES[kind].of(lv), note))
+    worst = ev.worst_family(logged_fams) or ev.worst_family(families)
+    scalar("max_violation", "family's unit", max(families.values()),
+           "force" if worst.startswith("contact") else "violation",
+           f"the logged largest: {worst}" if worst else "")
+    scalar("mean_speed_kmh", "km/h", fom["mean_speed_kmh"], "speed")
+    scalar("single_support_pct", "%, P", fom["single_support_pct"], "speed")
+
+    full, half, ok, msg = _resimulated(problem, s)
+    for key, unit, value, coarse in zip(RESIM_FLOOR, ("m", "m/s", "rad, rad/s"), full, half,
+                                        strict=True):
+        lv = _num(logged.get(key))
+        spread = abs(coarse - value)
+        tol = RESIM_FLOOR[key] + (RESIM_SAFETY * spread if math.isfinite(spread) else 0.0)
+        note = (f"{RESIM_FLOOR[key]:.0e} + {RESIM_SAFETY:g} x {spread:.2g}, the change "
+                "under every 2nd sample" if ok else f"re-simulation failed: {msg}")
+        checks.append(Check(f"{key} ({unit})", lv, value, tol, note))
+    dyn = full[0]
+    checks.append(Check("feasible (evaluator verdict)",
+                        _verdict(logged_fams, logged.get("dyn_consistency")),
+                        _verdict(families, dyn), None))
+    for key in ("energy_J", "cost", "max_violation", "dyn_consistency"):
+        a, b = _num(run.get(key)), _num(logged.get(key))
+        if not (a == b or (math.isnan(a) and math.isnan(b))):
+            row = next(c for c in checks if c.quantity.startswith(key + " "))
+            checks.append(Check(f"run.{row.quantity}", a, row.recomputed, row.tolerance,
+                                "the run record's copy differs from the evaluation record's"))
+    details = ", ".join(f"{k}={run[k]}" for k in ("formulation", "scheme", "N")
+                        if run.get(k) is not None)
+    head = (f"{run.get('scenario')} / {run.get('method')}" + (f" ({details})" if details else "")
+            + f", {run.get('status')}; problem "
+            f"from {origin}; {len(s.t)} samples, t = {s.t[0]:.6g} .. {s.t[-1]:.6g} s")
+    return Recheck(log.path, head, tuple(checks))
+
+
+def _fmt(v: float | str | None, digits: int = 12) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, str):
+        return v
+    return f"{v:.{digits}g}" if math.isfinite(v) else ("-" if math.isnan(v) else str(v))
+
+
+def table(rc: Recheck) -> str:
+    """The recheck as text: a head line, the table, the verdict line."""
+    header = ("quantity", "logged", "recomputed", "difference", "tolerance", "agrees")
+    rows = [header]
+    for c in rc.checks:
+        rows.append((c.quantity, _fmt(c.logged), _fmt(c.recomputed), _fmt(c.difference, 3),
+                     "equal" if c.tolerance is None else _fmt(c.tolerance, 3),
+                     ("yes" if c.agrees else "NO") + (f"  ({c.note})" if c.note else "")))
+    widths = [max(len(r[i]) for r in rows) for i in range(len(header) - 1)]
+    lines = [str(rc.path), f"  {rc.head}"]
+    for r in rows:
+        lines.append("  " + " | ".join(f"{x:<{w}}" for x, w in zip(r, widths, strict=False))
+                     + " | " + r[-1])
+    bad = rc.disagreements
+    lines.append("  recheck: every quantity agrees" if not bad else
+                 f"  recheck: {len(bad)} disagree: " + ", ".join(q.split(" (")[0] for q in bad))
+    return "\n".join(lines)
+
+
+def load(path: str | Path) -> RunLog:
+    """``check`` then ``read`` (every chunk's CRC, then the messages).
+
+    Raises:
+        LogError: the file is damaged or not a gaitbench log (its message names it).
+    """
+    check(path)
+    return read(path)
