@@ -1,0 +1,269 @@
+"""``gaitbench inspect --recheck``: the evaluator's numbers re-derived from a log alone."""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+import json
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+from mcap.writer import CompressionType, Writer
+from test_logs import guess_result
+
+from gaitbench.comparisons.cli import main as gaitbench
+from gaitbench.logs import read, write_log
+from gaitbench.logs.inspect import add_arguments, run_inspect
+from gaitbench.logs.recheck import (
+    RESIM_FLOOR,
+    RecheckError,
+    problem_of,
+    recheck,
+    scenario_from_record,
+    table,
+)
+from gaitbench.problems import PAPER_SCENARIOS, Problem, SolveResult, paper_scenario
+from gaitbench.problems.evaluator import evaluate
+
+RESIMULATED = tuple(RESIM_FLOOR)
+"""The rows that come from the re-simulation (the others from the samples alone)."""
+
+
+def names(rc) -> set[str]:
+    """The disagreeing quantities of a recheck, without their units."""
+    return {q.split(" (")[0] for q in rc.disagreements}
+
+
+def rows(rc) -> dict:
+    return {c.quantity.split(" (")[0]: c for c in rc.checks}
+
+
+def inspect(*paths, **kw):
+    out, err = io.StringIO(), io.StringIO()
+    code = run_inspect([str(p) for p in paths], recheck=True, out=out, err=err, **kw)
+    return code, out.getvalue(), err.getvalue()
+
+
+@pytest.fixture(scope="module")
+def solved(tmp_path_factory):
+    """table1 solved by Hermite-Simpson collocation, N = 20 (the smoke suite's run), its
+    log, and that log's recheck."""
+    from gaitbench.methods import solve
+    from gaitbench.methods.collocation import CollocationOptions
+
+    problem = Problem(paper_scenario("table1"))
+    r = solve(problem, "collocation", CollocationOptions(scheme="hermite-simpson", N=20))
+    assert r.success and r.evaluation is not None
+    path = write_log(tmp_path_factory.mktemp("recheck") / "solved.mcap", problem, r)
+    return problem, r, path, recheck(read(path))
+
+
+def test_a_solved_log_rechecks_with_every_quantity_agreeing(solved):
+    problem, r, path, rc = solved
+    assert rc.disagreements == ()
+    by = rows(rc)
+    for key in ("energy_J", "cost", "cost_penalized", "N_A", "N_B", "F_X", "min_N_A",
+                "min_N_B", "peak_torque", "max_violation", "mean_speed_kmh",
+                "single_support_pct", "feasible", *RESIMULATED,
+                *(f"violation {f}" for f in r.evaluation.violations)):
+        assert key in by, key
+    # what the log's samples give by the evaluator's own functions is the logged number,
+    # bit for bit (the log's JSON floats round-trip exactly)
+    for key, c in by.items():
+        if key not in RESIMULATED and c.tolerance is not None:
+            assert c.difference == 0.0, key
+    assert by["energy_J"].recomputed == r.evaluation.energy_J
+    assert by["feasible"].logged == by["feasible"].recomputed == "feasible"
+    # the re-simulation under the samples is not the method's interpolant, but close
+    dyn = by["dyn_consistency"]
+    assert dyn.logged == r.evaluation.dyn_consistency
+    assert 0 < abs(dyn.difference) <= dyn.tolerance < 1e-6
+    code, out, err = inspect(path)
+    assert (code, err) == (0, "")
+    header = out.splitlines()[2]
+    assert [x.strip() for x in header.split("|")] == [
+        "quantity", "logged", "recomputed", "difference", "tolerance", "agrees"]
+    assert len(out.splitlines()) == 3 + len(rc.checks) + 1
+    assert out.rstrip().endswith("recheck: every quantity agrees")
+    assert "from the 'scenario' record (the attached table1.toml is the same scenario)" in out
+
+
+def test_an_altered_evaluation_record_is_named(solved, tmp_path):
+    """energy_J 1 % up in the evaluation record (and so in the run record's copy), and the
+    run record's copy of the cost, which the results table also shows, doubled."""
+    problem, r, _, _ = solved
+    ev = r.evaluation
+    path = write_log(tmp_path / "energy.mcap", problem,
+                     replace(r, evaluation=replace(ev, energy_J=1.01 * ev.energy_J)),
+                     extra_metadata={"cost": 2 * ev.cost})
+    code, out, err = inspect(path)
+    assert (code, err) == (1, "")
+    assert out.rstrip().endswith("recheck: 2 disagree: energy_J, run.cost")
+    lines = {line.split("|")[0].strip(): line for line in out.splitlines() if "|" in line}
+    assert lines["energy_J (J)"].rstrip().endswith("| NO")
+    assert f"| {1.01 * ev.energy_J:.12g} " in lines["energy_J (J)"]
+    assert "the run record's copy differs" in lines["run.cost (J of eq. 31)"]
+    assert lines["cost (J of eq. 31)"].rstrip().endswith("| yes")
+
+
+def test_a_motion_with_scaled_torques_disagrees_in_energy_and_contact(solved, tmp_path):
+    problem, r, _, _ = solved
+    ev = r.evaluation
+    fine = dict(ev.fine, tau=1.01 * ev.fine["tau"])  # the logged contact stays as it was
+    path = write_log(tmp_path / "torque.mcap", problem,
+                     replace(r, evaluation=replace(ev, fine=fine)))
+    rc = recheck(read(path))
+    assert {"energy_J", "cost", "N_A", "N_B", "F_X", "peak_torque",
+            "dyn_consistency"} <= names(rc)
+    by = rows(rc)
+    # E and the peak torque are linear in the torques; J is quadratic
+    assert by["energy_J"].recomputed == pytest.approx(1.01 * ev.energy_J, rel=1e-12)
+    assert by["cost"].recomputed == pytest.approx(1.01**2 * ev.cost, rel=1e-12)
+    assert by["peak_torque"].recomputed == pytest.approx(1.01 * by["peak_torque"].logged,
+                                                         rel=1e-12)
+    assert abs(by["N_A"].difference) > 1e3 * by["N_A"].tolerance
+    assert table(rc).splitlines()[-1].startswith("  recheck: ")
+    assert "energy_J" in table(rc).splitlines()[-1]
+
+
+def test_an_infeasible_motion_rechecks_with_the_same_failed_checks(tmp_path):
+    """The cold-start guess of the obstacle, judged by the evaluator (test_logs'
+    ``evaluated`` log): nodes on the fine grid, several families violated."""
+    problem = Problem(paper_scenario("obstacle"))
+    r = guess_result(problem)
+    r = replace(r, evaluation=evaluate(problem, r.solution))
+    rc = recheck(read(write_log(tmp_path / "guess.mcap", problem, r)))
+    assert rc.disagreements == ()
+    verdict = rows(rc)["feasible"]
+    assert verdict.logged == verdict.recomputed and verdict.logged.startswith("infeasible: ")
+    assert "contact_A" in verdict.logged
+
+
+def test_a_corrupt_file_exits_2_naming_it(solved, tmp_path):
+    from mcap.records import Chunk
+    from mcap.stream_reader import StreamReader
+
+    _, _, path, _ = solved
+    data = path.read_bytes()
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(data[: len(data) // 2])
+    with open(path, "rb") as stream:  # the largest chunk: the motion's messages
+        chunk = max((r for r in StreamReader(stream, emit_chunks=True).records
+                     if isinstance(r, Chunk)), key=lambda c: len(c.data))
+    where = data.find(chunk.data) + len(chunk.data) // 2
+    garbled = tmp_path / "garbled.mcap"
+    garbled.write_bytes(data[:where] + b"JUNKJUNKJUNKJUNK" + data[where + 16:])
+    for bad, what in ((cut, "truncated"), (garbled, "corrupt")):
+        code, out, err = inspect(bad)
+        assert code == 2 and out == ""
+        assert err.startswith(f"gaitbench: error: {bad}: ") and what in err
+        assert err.count("\n") == 1
+    code, out, err = inspect(cut, garbled)  # each file is reported
+    assert code == 2 and str(cut) in err and str(garbled) in err
+
+
+def test_a_log_without_motion_has_nothing_to_recheck(table1, tmp_path):
+    path = write_log(tmp_path / "failed.mcap", table1, SolveResult(
+        "table1", "guess", False, "error", "ValueError: bad mesh"))
+    code, out, err = inspect(path)
+    assert (code, out) == (2, "")
+    assert err == (f"gaitbench: error: {path}: nothing to recheck: the log records no motion "
+                   "(run status 'error': ValueError: bad mesh)\n")
+    # a motion from the method's nodes, without the evaluator's verdict, neither
+    nodes = write_log(tmp_path / "nodes.mcap", table1, guess_result(table1))
+    code, _, err = inspect(nodes)
+    assert code == 2 and "nothing to recheck: the log has no evaluation" in err
+
+
+def test_the_gaitbench_command_passes_recheck_on(table1, tmp_path, capsys):
+    path = write_log(tmp_path / "failed.mcap", table1, SolveResult(
+        "table1", "guess", False, "error", "no motion"))
+    assert gaitbench(["inspect", str(path)]) == 0
+    assert gaitbench(["inspect", "--recheck", str(path)]) == 2
+    assert "nothing to recheck" in capsys.readouterr().err
+
+
+def test_add_arguments_has_recheck():
+    import argparse
+
+    parser = argparse.ArgumentParser()
+    add_arguments(parser)
+    assert parser.parse_args(["a.mcap", "--recheck"]).recheck is True
+    assert parser.parse_args(["a.mcap"]).recheck is False
+
+
+@pytest.mark.parametrize("name", PAPER_SCENARIOS)
+def test_the_scenario_record_gives_back_the_scenario(name):
+    sc = paper_scenario(name)
+    record = json.loads(json.dumps(_plain(sc.to_dict())))  # as the log holds it
+    back = scenario_from_record(record, "x")
+    assert back.digest() == sc.digest()
+    assert _plain(back.to_dict()) == record and back.source == sc.source
+    assert all(type(getattr(back, f.name)) is type(getattr(sc, f.name))
+               for f in dataclasses.fields(sc))
+
+
+def test_a_scenario_given_by_q1_and_no_hip_speed_comes_back_too():
+    sc = replace(paper_scenario("table1"), q1=(1.7, 1.3), hip_speed=math.nan)
+    back = scenario_from_record(json.loads(json.dumps(_plain(sc.to_dict()))), "x")
+    assert back.q1 == (1.7, 1.3) and math.isnan(back.hip_speed)
+    assert back.digest() == sc.digest()
+    with pytest.raises(RecheckError, match="x: record 'scenario' has unknown field"):
+        scenario_from_record({**sc.to_dict(), "colour": "red"}, "x")
+
+
+def _plain(d):
+    from gaitbench.logs.encoding import plain
+
+    return plain(d)
+
+
+def _copy(src, dst, drop_records=(), drop_attachments=False):
+    """A copy of a log written with the plain mcap writer, less some records."""
+    with open(src, "rb") as f, open(dst, "wb") as out:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        w = Writer(out, compression=CompressionType.ZSTD)
+        w.start(profile=reader.get_header().profile, library="test")
+        sids = {i: w.register_schema(s.name, s.encoding, s.data)
+                for i, s in summary.schemas.items()}
+        cids = {i: w.register_channel(c.topic, c.message_encoding, sids[c.schema_id])
+                for i, c in summary.channels.items()}
+        for _, channel, m in reader.iter_messages(log_time_order=False):
+            w.add_message(cids[channel.id], m.log_time, m.data, m.publish_time, m.sequence)
+        if not drop_attachments:
+            for a in reader.iter_attachments():
+                w.add_attachment(a.create_time, a.log_time, a.name, a.media_type, a.data)
+        for m in reader.iter_metadata():
+            if m.name not in drop_records:
+                w.add_metadata(m.name, m.metadata)
+        w.finish()
+    return dst
+
+
+def test_the_problem_comes_from_the_attachment_without_a_record_and_else_is_refused(
+        solved, tmp_path):
+    problem, _, path, _ = solved
+    log = read(_copy(path, tmp_path / "norecord.mcap", drop_records=("scenario",)))
+    rebuilt, origin = problem_of(log)
+    assert origin == "the attached table1.toml (no usable record)"
+    assert rebuilt.scenario.digest() == problem.scenario.digest()
+    bare = _copy(path, tmp_path / "bare.mcap", drop_records=("scenario",), drop_attachments=True)
+    code, _, err = inspect(bare)
+    assert code == 2
+    assert err == (f"gaitbench: error: {bare}: cannot rebuild the problem: the log has no "
+                   "'scenario' record and no attached scenario file\n")
+
+
+def test_a_scenario_changed_after_it_was_read_is_rebuilt_from_the_record(tmp_path):
+    sc = replace(paper_scenario("table1"), name="table1_long", step_length=0.5)
+    problem = Problem(sc)
+    log = read(write_log(tmp_path / "long.mcap", problem, SolveResult(
+        sc.name, "guess", False, "error", "")))
+    rebuilt, origin = problem_of(log)
+    assert rebuilt.scenario.step_length == 0.5 and rebuilt.scenario.digest() == sc.digest()
+    assert "the attached table1.toml differs" in origin
+    np.testing.assert_array_equal(rebuilt.x0, problem.x0)
