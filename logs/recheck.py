@@ -136,6 +136,12 @@ RESIM_SAFETY = 3.0
 """A re-simulated number may differ from the logged one by ``RESIM_FLOOR`` plus this many
 times the change that re-simulating under every other sample makes (module docstring)."""
 
+COARSE_FRACTION = 0.1
+"""A dyn_consistency re-check whose tolerance exceeds this fraction of its feasibility bound
+(``DYNAMICS_TOL``, 1 mm) is coarse: the logged samples do not resolve this motion's torques
+well enough to re-check the number against its bound (failed runs with torques that jump,
+e.g. table4 hard Hermite-Simpson, 2.4 cm). It still counts as agreeing, and says so."""
+
 
 @dataclass(frozen=True)
 class Check:
@@ -151,6 +157,9 @@ class Check:
     """Largest |difference| that agrees (None: the two must be equal, for a verdict)."""
     note: str = ""
     """Where the compared value was decided (a sample time, the nodes), or empty."""
+    coarse: bool = False
+    """True when the tolerance is too wide to re-check the number against its own
+    feasibility bound (``COARSE_FRACTION``): agreement then says little."""
 
     @property
     def difference(self) -> float | None:
@@ -480,7 +489,8 @@ def recheck(log: RunLog) -> Recheck:
         tol = RESIM_FLOOR[key] + (RESIM_SAFETY * spread if math.isfinite(spread) else 0.0)
         note = (f"{RESIM_FLOOR[key]:.0e} + {RESIM_SAFETY:g} x {spread:.2g}, the change "
                 "under every 2nd sample" if ok else f"re-simulation failed: {msg}")
-        checks.append(Check(f"{key} ({unit})", lv, value, tol, note))
+        coarse = key == "dyn_consistency" and tol > COARSE_FRACTION * ev.DYNAMICS_TOL
+        checks.append(Check(f"{key} ({unit})", lv, value, tol, note, coarse))
     dyn = full[0]
     checks.append(Check("feasible (evaluator verdict)",
                         _verdict(logged_fams, logged.get("dyn_consistency")),
@@ -514,7 +524,8 @@ def table(rc: Recheck) -> str:
     for c in rc.checks:
         rows.append((c.quantity, _fmt(c.logged), _fmt(c.recomputed), _fmt(c.difference, 3),
                      "equal" if c.tolerance is None else _fmt(c.tolerance, 3),
-                     ("yes" if c.agrees else "NO") + (f"  ({c.note})" if c.note else "")))
+                     ("yes" if c.agrees else "NO") + (", coarse" if c.coarse else "")
+                     + (f"  ({c.note})" if c.note else "")))
     widths = [max(len(r[i]) for r in rows) for i in range(len(header) - 1)]
     lines = [str(rc.path), f"  {rc.head}"]
     for r in rows:
@@ -523,6 +534,11 @@ def table(rc: Recheck) -> str:
     bad = rc.disagreements
     lines.append("  recheck: every quantity agrees" if not bad else
                  f"  recheck: {len(bad)} disagree: " + ", ".join(q.split(" (")[0] for q in bad))
+    for c in rc.checks:
+        if c.coarse:
+            lines.append(f"  recheck: {c.quantity.split(' (')[0]} is re-checked only to "
+                         f"{c.tolerance:.2g}, over {COARSE_FRACTION:g} of its {ev.DYNAMICS_TOL:g}"
+                         " m bound: the logged samples do not resolve this motion's torques")
     return "\n".join(lines)
 
 

@@ -267,3 +267,22 @@ def test_a_scenario_changed_after_it_was_read_is_rebuilt_from_the_record(tmp_pat
     assert rebuilt.scenario.step_length == 0.5 and rebuilt.scenario.digest() == sc.digest()
     assert "the attached table1.toml differs" in origin
     np.testing.assert_array_equal(rebuilt.x0, problem.x0)
+
+
+def test_a_dyn_consistency_tolerance_wider_than_a_tenth_of_its_bound_is_called_coarse(
+        solved):
+    """A smooth converged motion is re-checked well inside the 1 mm bound; a row whose
+    tolerance is not (table4's failed hard run: 2.4 cm) agrees but is marked coarse."""
+    from gaitbench.logs.recheck import COARSE_FRACTION, Check, Recheck
+    from gaitbench.problems.evaluator import DYNAMICS_TOL
+
+    *_, rc = solved
+    assert not any(c.coarse for c in rc.checks)
+    assert rows(rc)["dyn_consistency"].tolerance < COARSE_FRACTION * DYNAMICS_TOL
+    wide = Recheck(rc.path, rc.head, (
+        Check("dyn_consistency (m)", 1.7e-3, 4.6e-3, 2.4e-2, "", coarse=True),))
+    text = table(wide)
+    assert "| yes, coarse" in text and wide.disagreements == ()
+    assert text.rstrip().endswith("recheck: dyn_consistency is re-checked only to 0.024, over "
+                                  "0.1 of its 0.001 m bound: the logged samples do not "
+                                  "resolve this motion's torques")
