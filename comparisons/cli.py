@@ -331,8 +331,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return EXIT_USAGE
+    from gaitbench.methods.interrupts import clear_stop
+
     terminated: list[int] = []
+    clear_stop()
     previous = _route_sigterm(terminated)
+    previous_int = _route_sigint()
     try:
         return int(args.func(args))
     except KeyboardInterrupt:
@@ -351,6 +355,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
+        if previous_int is not None:
+            signal.signal(signal.SIGINT, previous_int)
+        clear_stop()
 
 
 def _route_sigterm(terminated: list[int]):
@@ -368,12 +375,35 @@ def _route_sigterm(terminated: list[int]):
             or signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL):
         return None
 
+    from gaitbench.methods.interrupts import request_stop
+
     def on_term(signum, frame):
         terminated.append(signum)
+        request_stop("SIGTERM")  # honoured at the next solve where this exception is lost
         raise KeyboardInterrupt
 
     on_term.at_once_in_solves = True  # methods.solve: SIG_DFL while a solve runs
     return signal.signal(signal.SIGTERM, on_term)
+
+
+def _route_sigint():
+    """Ctrl-C raises KeyboardInterrupt as by default, and notes the stop, so that a solve
+    after the place where that exception was lost still stops the command
+    (``methods.interrupts``). Returns the handler it replaced (None when it installed none:
+    not the main thread, or SIGINT not at Python's default, e.g. ignored)."""
+    import threading
+
+    from gaitbench.methods.interrupts import request_stop
+
+    if (threading.current_thread() is not threading.main_thread()
+            or signal.getsignal(signal.SIGINT) is not signal.default_int_handler):
+        return None
+
+    def on_int(signum, frame):
+        request_stop("SIGINT")
+        raise KeyboardInterrupt
+
+    return signal.signal(signal.SIGINT, on_int)
 
 
 if __name__ == "__main__":

@@ -144,6 +144,7 @@ def run_job(job: Job) -> list[dict[str, Any]]:
     crashes or a log that cannot be written all become rows with the reason.
     """
     from gaitbench.methods import solve
+    from gaitbench.methods.interrupts import honour_stop
 
     from .specs import SPECS, build_options
 
@@ -153,6 +154,7 @@ def run_job(job: Job) -> list[dict[str, Any]]:
     try:
         problem = _problem(job.scenario_ref)
     except Exception as exc:
+        honour_stop()  # an interrupt lost in the build (as a SystemError) is no failed run
         msg = f"{type(exc).__name__}: {exc}"
         return [make_row(job.scenario, lab, status="error", message=msg, env=env)
                 | {"code_digest": code[lab.label]}
@@ -175,6 +177,7 @@ def run_job(job: Job) -> list[dict[str, Any]]:
         try:
             result = solve(problem, lab.method, build_options(lab), guess)
         except Exception as exc:
+            honour_stop()  # an error that an interrupt raised is not a failed run
             result = None
             msg = f"{type(exc).__name__}: {exc} | {traceback.format_exc(limit=2)!r}"
         if result is not None and lab.guess_from:
@@ -202,4 +205,5 @@ def run_job(job: Job) -> list[dict[str, Any]]:
         row["scenario_hash"] = digest
         row["code_digest"] = code[lab.label]
         rows.append(row)
+    honour_stop()  # one lost where no solve followed (e.g. writing the last log)
     return rows

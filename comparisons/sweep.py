@@ -126,6 +126,7 @@ def solve_band(band: Band, stream: TextIO | None = None,
     and no warm start from them (their solutions are not at hand). ``on_row`` is called
     with each row as its cell is done."""
     from gaitbench.methods import solve
+    from gaitbench.methods.interrupts import honour_stop
     from gaitbench.problems import Problem
     from gaitbench.problems.evaluator import worst_family
 
@@ -167,6 +168,7 @@ def solve_band(band: Band, stream: TextIO | None = None,
             if res.success:
                 solved[(i, j)] = res
         except Exception as exc:  # an unreachable step is a cell, not a crash
+            honour_stop()  # ... but an interrupt lost as an error is a stop
             row["message"] = f"{type(exc).__name__}: {exc}".splitlines()[0]
         rows.append(row)
         if stream is not None:

@@ -7,12 +7,7 @@ turns any exception into a failed result, and attaches the common evaluator's ve
 
 from __future__ import annotations
 
-import contextlib
 import importlib
-import os
-import signal
-import sys
-import threading
 import time
 import traceback
 from collections.abc import Callable
@@ -22,6 +17,8 @@ from typing import Any
 from gaitbench.problems.errors import GaitbenchError
 from gaitbench.problems.problem import Problem
 from gaitbench.problems.result import SolveResult
+
+from .interrupts import honour_stop, interrupts_kept, sigterm_at_once
 
 _PACKAGES = ("collocation", "pmp", "scp")
 
@@ -116,11 +113,13 @@ def solve(
         raise MethodError(
             f"method {method!r} takes {spec.options.__name__} options, got {type(options).__name__}"
         )
+    honour_stop()  # a stop noted where its KeyboardInterrupt was swallowed
     t0 = time.perf_counter()
     try:
-        with _interrupts_kept(f"{method} on {problem.name}"), _sigterm_at_once():
+        with interrupts_kept(f"{method} on {problem.name}"), sigterm_at_once():
             result = spec.run(problem, options, guess)
     except Exception as exc:  # a failure is a result, never a crash of the suite
+        honour_stop()  # ... unless the interrupt caused it
         result = SolveResult(
             scenario=problem.name,
             method=method,
@@ -146,66 +145,8 @@ def solve(
                 result,
                 message=(result.message + f"\nevaluator failed: {type(exc).__name__}: {exc}"),
             )
+    honour_stop()
     return result
-
-
-@contextlib.contextmanager
-def _sigterm_at_once():
-    """During a solve, give SIGTERM back its default action (the process ends at once)
-    when its handler asks for that (an ``at_once_in_solves`` attribute: the ``gaitbench``
-    command's). A Python handler runs only when the solver returns to Python, which IPOPT
-    may not do for minutes, and an exception it raised inside the solver's callbacks would
-    be swallowed. Only in the main thread, where handlers can be changed."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    handler = signal.getsignal(signal.SIGTERM)
-    if not getattr(handler, "at_once_in_solves", False):
-        yield
-        return
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, handler)
-
-
-@contextlib.contextmanager
-def _interrupts_kept(what: str):
-    """Make a Ctrl-C during a solve reach the caller. CasADi turns the KeyboardInterrupt
-    raised inside a function evaluation into a failed evaluation, which IPOPT survives: the
-    solve went on and returned a result of a cut-short run as if nothing had happened (a
-    suite then saved it as finished; audit of 2026-12-21). The signal is noted here and
-    raised again once the method returns; a second Ctrl-C ends the process at once (by
-    SIGINT's default action: files are written atomically, so none is left half-written).
-    Only in the main thread, where Python takes signals, and not where SIGINT is ignored."""
-    if (threading.current_thread() is not threading.main_thread()
-            or signal.getsignal(signal.SIGINT) in (signal.SIG_IGN, None)):
-        yield
-        return
-    hit = []
-
-    def note(signum, frame):
-        hit.append(signum)
-        if len(hit) > 1:
-            signal.signal(signal.SIGINT, signal.SIG_DFL)
-            os.kill(os.getpid(), signal.SIGINT)
-        print(f"interrupted: {what} stops when the solver returns (Ctrl-C again: at once)",
-              file=sys.stderr, flush=True)
-        raise KeyboardInterrupt
-
-    previous = signal.signal(signal.SIGINT, note)
-    why = f"interrupted during {what}; its result is discarded"
-    try:
-        yield
-    except Exception:  # an error the interrupt caused (or met) is not a failed run
-        if hit:
-            raise KeyboardInterrupt(why) from None
-        raise
-    finally:
-        signal.signal(signal.SIGINT, previous)
-    if hit:
-        raise KeyboardInterrupt(why)
 
 
 def _plain(options: Any) -> dict[str, Any]:

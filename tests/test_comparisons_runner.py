@@ -797,3 +797,33 @@ def test_a_log_name_taken_by_a_directory_is_refused_before_anything_is_solved(fa
     assert err.count("\n") == 1 and f"{taken}: is where the log of run table1__fake" in err
     assert CALLS == [] and not (out / "results.csv").exists()
     assert [p.name for p in taken.iterdir()] == ["mine.txt"]
+
+
+@pytest.mark.parametrize("lost_as", [SystemError, None])
+def test_an_interrupt_whose_exception_was_lost_still_stops_the_run(fake, tmp_path, monkeypatch,
+                                                                   lost_as):
+    """A signal handler's KeyboardInterrupt can be lost where it is raised: inside NumPy's
+    conversion of a CasADi matrix it became a SystemError, and the suite wrote an error
+    row and went on solving (SIGTERM test, 1 run in 4 with both cores busy). The handler
+    also notes the stop, and the run ends at the next check instead: no row for the
+    interrupted run, nothing after it solved."""
+    from gaitbench.methods.interrupts import request_stop
+
+    def lost(problem, options, guess):
+        request_stop("SIGTERM")  # what the handler does before its exception is lost
+        if lost_as is not None:
+            raise lost_as("<function DM.__array__> returned a result with an exception set")
+        return _guess(problem, options, guess)
+
+    monkeypatch.setitem(registry._REGISTRY, "fake-lost",
+                        registry.MethodSpec("fake-lost", FakeOptions, lost))
+    monkeypatch.setitem(specs.SPECS, "fake-lost", specs.MethodLabel("fake-lost", "fake-lost"))
+    out = tmp_path / "r"
+    CALLS.clear()
+    code = main(["run", "table1", "table2", "--methods", "fake,fake-lost", "--out", str(out)])
+    assert code == EXIT_INTERRUPTED
+    df = read_results(out)
+    assert "table1__fake-lost" not in set(df["run_id"])
+    assert not any(c[0] == "table2" for c in CALLS)  # nothing after the stop was solved
+    from gaitbench.methods.interrupts import stop_requested
+    assert stop_requested() is None  # the command forgot it on its way out
