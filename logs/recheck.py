@@ -73,7 +73,7 @@ from __future__ import annotations
 import json
 import math
 import tomllib
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -82,7 +82,7 @@ import numpy as np
 from gaitbench.problems import GaitbenchError, Problem, Scenario, Solution
 from gaitbench.problems import evaluator as ev
 from gaitbench.problems.biped import BIP, GRAVITY
-from gaitbench.problems.scenario import PaperReference, Penalty, parse_scenario
+from gaitbench.problems.scenario import parse_scenario
 
 from .errors import LogError
 from .reader import RunLog, check, read
@@ -197,41 +197,16 @@ class Recheck:
         return tuple(c.quantity for c in self.checks if not c.agrees)
 
 
-def _tupled(v: Any) -> Any:
-    return tuple(_tupled(x) for x in v) if isinstance(v, list) else v
-
-
-def _nan(v: Any) -> Any:
-    return math.nan if v is None else v
-
-
 def scenario_from_record(record: dict[str, Any], where: str) -> Scenario:
-    """The ``Scenario`` of a log's ``scenario`` record (the inverse of ``to_dict``: joints
-    1-based there, JSON lists for tuples, null for nan).
+    """The ``Scenario`` of a log's ``scenario`` record (``Scenario.from_dict``).
 
     Raises:
         RecheckError: a field is missing, unknown or invalid (named with ``where``).
     """
-    known = {f.name for f in fields(Scenario)}
-    unknown = sorted(set(record) - known)
-    if unknown:
-        raise RecheckError(f"{where}: record 'scenario' has unknown field(s) {unknown}")
-    d = {k: _tupled(v) for k, v in record.items()}
     try:
-        if "active" in d:
-            d["active"] = tuple(int(j) - 1 for j in d["active"])
-        if "bounds" in d:
-            d["bounds"] = {int(k) - 1: tuple(v) for k, v in record["bounds"].items()}
-        if "hip_speed" in d:
-            d["hip_speed"] = _nan(d["hip_speed"])
-        if "penalty" in d:
-            d["penalty"] = Penalty(**record["penalty"])
-        if "paper" in d:
-            d["paper"] = PaperReference(**{k: _nan(v) for k, v in record["paper"].items()})
-        return Scenario(**d)
-    except (TypeError, ValueError, AttributeError, GaitbenchError) as exc:
-        raise RecheckError(f"{where}: record 'scenario' does not rebuild a scenario "
-                           f"({type(exc).__name__}: {exc})") from None
+        return Scenario.from_dict(record, f"{where}: record 'scenario'")
+    except GaitbenchError as exc:
+        raise RecheckError(str(exc)) from None
 
 
 def _attached(log: RunLog) -> tuple[str, Scenario] | None:

@@ -224,6 +224,44 @@ class Scenario:
         d["active"] = [j + 1 for j in self.active]
         return d
 
+    @classmethod
+    def from_dict(cls, record: dict[str, Any], where: str) -> Scenario:
+        """The scenario of ``to_dict``'s output, also after a JSON round trip (lists for
+        tuples, null for nan): ``Scenario.from_dict(sc.to_dict(), ...) == sc``.
+
+        Raises:
+            ScenarioError: a field is unknown, missing or invalid (named with ``where``).
+        """
+        unknown = sorted(set(record) - {f.name for f in fields(cls)})
+        if unknown:
+            raise ScenarioError(f"{where}: unknown field(s) {unknown}")
+        d = {k: _tupled(v) for k, v in record.items()}
+        try:
+            if "active" in d:
+                d["active"] = tuple(int(j) - 1 for j in d["active"])
+            if "bounds" in d:
+                d["bounds"] = {int(k) - 1: tuple(v) for k, v in record["bounds"].items()}
+            if "hip_speed" in d:
+                d["hip_speed"] = _nan(d["hip_speed"])
+            if "penalty" in d:
+                d["penalty"] = Penalty(**record["penalty"])
+            if "paper" in d:
+                d["paper"] = PaperReference(**{k: _nan(v) for k, v in record["paper"].items()})
+            return cls(**d)
+        except (TypeError, ValueError, AttributeError) as exc:
+            raise ScenarioError(f"{where}: does not rebuild a scenario "
+                                f"({type(exc).__name__}: {exc})") from None
+
+
+def _tupled(v: Any) -> Any:
+    """JSON's lists back to the tuples of a frozen dataclass."""
+    return tuple(_tupled(x) for x in v) if isinstance(v, list) else v
+
+
+def _nan(v: Any) -> Any:
+    """JSON's null back to nan."""
+    return math.nan if v is None else v
+
 
 def _where(source: str, key: str) -> str:
     return f"{source}: field '{key}'"

@@ -211,7 +211,7 @@ def test_a_scenario_given_by_q1_and_no_hip_speed_comes_back_too():
     back = scenario_from_record(json.loads(json.dumps(_plain(sc.to_dict()))), "x")
     assert back.q1 == (1.7, 1.3) and math.isnan(back.hip_speed)
     assert back.digest() == sc.digest()
-    with pytest.raises(RecheckError, match="x: record 'scenario' has unknown field"):
+    with pytest.raises(RecheckError, match="x: record 'scenario': unknown field"):
         scenario_from_record({**sc.to_dict(), "colour": "red"}, "x")
 
 

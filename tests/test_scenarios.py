@@ -14,7 +14,7 @@ from gaitbench.problems import (
     load_scenario,
     paper_scenario,
 )
-from gaitbench.problems.scenario import scenario_path
+from gaitbench.problems.scenario import Scenario, scenario_path
 
 PAPER = {  # section 5: L, T, q1' at both ends, energy (J)
     "table1": (0.51, 0.34, -1.5, -1.5, 70.6),
@@ -190,3 +190,16 @@ def test_a_field_a_user_file_omits_takes_the_value_all_paper_scenarios_state(tmp
             assert repr(value) == theirs.pop(), key
             checked.append(key)
     assert ".penalty.r" in checked and ".torque_max" in checked and len(checked) >= 10
+
+
+@pytest.mark.parametrize("name", PAPER_SCENARIOS)
+def test_a_scenario_comes_back_from_its_dict_after_a_json_round_trip(name):
+    """What a log records of its scenario (``to_dict``, as JSON) rebuilds that scenario:
+    the problem a log's numbers can be re-checked on."""
+    import json
+
+    sc = get_scenario(name)
+    back = Scenario.from_dict(json.loads(json.dumps(sc.to_dict())), "a log")
+    assert back.digest() == sc.digest() and back.to_dict() == sc.to_dict()
+    with pytest.raises(ScenarioError, match="a log: unknown field"):
+        Scenario.from_dict({**sc.to_dict(), "speed": 1.0}, "a log")
