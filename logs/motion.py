@@ -36,9 +36,7 @@ def _from_nodes(problem: Problem, result: SolveResult) -> dict[str, np.ndarray]:
     full = m.full
     sol = result.solution
     n = m.n
-    S = np.zeros((6, n))
-    for k, j in enumerate(m.active):
-        S[j, k] = 1.0
+    S = m.selection
     rows = {k: [] for k in FIELDS if k != "t"}
     for x, Q in zip(np.asarray(sol.x, float), np.asarray(sol.Q, float), strict=True):
         qa = x[:n]

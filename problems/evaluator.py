@@ -116,9 +116,7 @@ class _Batch:
         ddq = m.forward_dynamics(qa, dq, Q)
         NA, NB, FX = m.contact(qa, dq, ddq, Q)
         q6 = m.q_full(qa)
-        S = np.zeros((6, n))
-        for k, j in enumerate(m.active):
-            S[j, k] = 1.0
+        S = m.selection
         dq6 = ca.mtimes(S, dq)
         ddq6 = ca.mtimes(S, ddq)
         full = m.full
@@ -203,15 +201,15 @@ def sample_rates(problem: Problem, qa: np.ndarray, dqa: np.ndarray, Q: np.ndarra
     return _batch(problem).evaluate_rates(qa, dqa, Q)
 
 
-def end_state_error(problem: Problem, X: np.ndarray, dqa: np.ndarray) -> float:
-    """Largest error of eqs. (35) at the first and last of the states ``X`` (K, 2n; only
-    the angles, the first n columns, are read) with their rates ``dqa`` (K, n): angles
-    (rad) and rates (rad/s) against the scenario's end states."""
+def end_state_error(problem: Problem, qa: np.ndarray, dqa: np.ndarray) -> float:
+    """Largest error of eqs. (35) at the first and last of the angles ``qa`` (K, n) and
+    their rates ``dqa`` (K, n): angles (rad) and rates (rad/s) against the scenario's end
+    states."""
     n = problem.n
     idx = list(problem.scenario.active)
     return float(max(
-        np.max(np.abs(X[0, :n] - problem.x0[:n])),
-        np.max(np.abs(X[-1, :n] - problem.xf[:n])),
+        np.max(np.abs(qa[0] - problem.x0[:n])),
+        np.max(np.abs(qa[-1] - problem.xf[:n])),
         np.max(np.abs(dqa[0] - problem.start.dq[idx])),
         np.max(np.abs(dqa[-1] - problem.end.dq[idx])),
     ))
@@ -258,14 +256,6 @@ def merits(problem: Problem, s: dict[str, np.ndarray], Q: np.ndarray, t: np.ndar
     }
 
 
-def _selection(problem: Problem) -> np.ndarray:
-    """S (6, n): the full joint vector's rates from the active ones."""
-    S = np.zeros((6, problem.n))
-    for k, j in enumerate(problem.model.active):
-        S[j, k] = 1.0
-    return S
-
-
 def final_errors(problem: Problem, x_end: np.ndarray, ok: bool = True
                  ) -> tuple[float, float, float]:
     """(dyn_consistency, resim_heel_velocity, resim_final_state_error) of a re-simulation
@@ -280,7 +270,7 @@ def final_errors(problem: Problem, x_end: np.ndarray, ok: bool = True
     dyn = float(np.hypot(*(heel - target))) if ok else math.inf
     dq_resim_end = np.array(problem.model.velocity(x_end)).ravel()
     J_C = np.array(problem.model.full.foot_jacobian(problem.model.expand(qa_end))[0])
-    S = _selection(problem)
+    S = problem.model.selection
     heel_vel = float(np.hypot(*(J_C @ S @ dq_resim_end))) if ok else math.inf
     final_err = (
         float(max(np.max(np.abs(qa_end - problem.xf[:n])),
@@ -365,7 +355,7 @@ def evaluate(problem: Problem, solution: Solution) -> Evaluation:
     mesh = batch.evaluate(X, Qn)
     fine = batch.evaluate(X_fine, Q_fine)
 
-    end_err = end_state_error(problem, X, mesh["dqa"])
+    end_err = end_state_error(problem, X[:, :n], mesh["dqa"])
     v_mesh = violation_families(problem, mesh, Qn, end_err)
     v_fine = violation_families(problem, fine, Q_fine, end_err)
     v_fine = {k: max(v, v_mesh[k]) for k, v in v_fine.items()}
@@ -374,7 +364,7 @@ def evaluate(problem: Problem, solution: Solution) -> Evaluation:
     dyn, heel_vel, final_err = final_errors(problem, x_end, ok)
     resim_dq = np.array([np.array(problem.model.velocity(x)).ravel() for x in resim_states]) \
         if ok else np.full((len(t_fine), n), np.nan)
-    S = _selection(problem)
+    S = problem.model.selection
     fom = merits(problem, fine, Q_fine, t_fine)
 
     return Evaluation(

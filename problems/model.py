@@ -247,12 +247,18 @@ class BipedModel:
         )
         self._build()
 
-    def expand(self, qa):
-        """Full joint vector from the active one (works on numbers and CasADi symbols)."""
+    @property
+    def selection(self) -> np.ndarray:
+        """S (6, n): the full joint vector's rates from the active ones, dq = S dqa."""
         S = np.zeros((NQ, self.n))
-        q0 = np.zeros(NQ)
         for k, j in enumerate(self.active):
             S[j, k] = 1.0
+        return S
+
+    def expand(self, qa):
+        """Full joint vector from the active one (works on numbers and CasADi symbols)."""
+        S = self.selection
+        q0 = np.zeros(NQ)
         for j, v in self.locked.items():
             q0[j] = v
         return q0 + ca.mtimes(S, qa) if isinstance(qa, ca.SX | ca.MX) else q0 + S @ np.asarray(qa)
@@ -264,9 +270,7 @@ class BipedModel:
         ddqa = ca.SX.sym("ddqa", n)
         p = ca.SX.sym("p", n)
         Q = ca.SX.sym("Q", n)
-        S = np.zeros((NQ, n))
-        for k, j in enumerate(self.active):
-            S[j, k] = 1.0
+        S = self.selection
         q = self.expand(qa)
         dq = ca.mtimes(S, dqa)
         ddq = ca.mtimes(S, ddqa)
