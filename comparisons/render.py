@@ -156,7 +156,8 @@ def to_latex(df: pd.DataFrame, caption: str = "", label: str = "",
     ``cell``. Long text columns wrap (``PROSE_CHARS``), and a table wider than the line is
     shrunk to it; the preamble needs ``LATEX_PACKAGES``."""
     best = best_rows(df)
-    texts = {c: [cell(row[c], c, default) for _, row in df.iterrows()] for c in df.columns}
+    rows = list(df.iterrows())
+    texts = {c: [cell(row[c], c, default) for _, row in rows] for c in df.columns}
     specs = dict(zip(df.columns, _column_specs(texts), strict=True))
     cols = "l" + "".join(specs.values())
     head = [_tex(df.index.name or "")] + [LATEX_NAMES.get(c, _tex(str(c))) for c in df.columns]
@@ -169,7 +170,7 @@ def to_latex(df: pd.DataFrame, caption: str = "", label: str = "",
     # register, local to the table's group)
     lines += [rf"\sbox0{{\begin{{tabular}}{{{cols}}}", r"\toprule",
               " & ".join(head) + r" \\", r"\midrule"]
-    for k, (idx, _) in enumerate(df.iterrows()):
+    for k, (idx, _) in enumerate(rows):
         first = _tex(str(idx))
         # after \\ (and booktabs' rules) a leading * or [ would be read as their option
         cells = ["{}" + first if first[:1] in ("*", "[") else first]
