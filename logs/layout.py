@@ -15,6 +15,10 @@ topic                 schema                      fields
 /biped/costate        gaitbench.Costate           t, w (2n: the scaled angles' then the
                                                   momenta's, active joints in order)
 /solver/iteration     gaitbench.SolverIteration   iter, then the method's fields
+/solver/nodes         gaitbench.SolverNode        t, q (6), p (6; null at a locked joint),
+                                                  Q (6, N m; null at a locked joint): the
+                                                  method's own nodes, which the fine grid
+                                                  interpolates
 /evaluator/resim      gaitbench.Resim             t, q (6), dq (6)
 /biped/scene          foxglove.SceneUpdate        the step drawn in 3D
 /tf                   foxglove.FrameTransforms    world -> link1..link6
@@ -31,6 +35,7 @@ TOPICS: dict[str, str] = {
     "/biped/contact": "gaitbench.BipedContact",
     "/biped/costate": "gaitbench.Costate",
     "/solver/iteration": "gaitbench.SolverIteration",
+    "/solver/nodes": "gaitbench.SolverNode",
     "/evaluator/resim": "gaitbench.Resim",
     "/biped/scene": "foxglove.SceneUpdate",
     "/tf": "foxglove.FrameTransforms",

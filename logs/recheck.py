@@ -16,8 +16,15 @@ What is re-derived, and from what:
   each constraint family and of all, the mean speed and P; then the feasibility verdict
   (``evaluator.infeasibilities``) of the recomputed numbers, which must be the logged
   one's with the same failed checks. A family's violation is the larger of the fine
-  grid's and the method's nodes'; the nodes are not in the log, so their part is the
-  logged ``violations_mesh`` (the row's note says when it decides the value).
+  grid's and the method's nodes' (the row's note says when the nodes decide it).
+- From the method's own nodes (/solver/nodes: the ``Solution`` the evaluator judged, t,
+  x = (qa, p) and Q as the method returned them): the fine grid's angles and rates,
+  which must be the nodes' interpolant (``evaluator.fine_states``), and each family's
+  violation at the nodes, against the logged ``violations_mesh``. So the judged motion is
+  tied to the solver's output; the torques between nodes are the method's own
+  interpolant, which the log does not carry, so the logged torque samples are taken as
+  they are. A log written before 2026-12-25 has no nodes: its nodes' violations are the
+  logged ``violations_mesh``, and the table's head says so.
 - By re-simulation (``evaluator.resimulate``: interval by interval, DOP853 at 1e-10) from
   the scenario's initial state under the logged torques, straight lines between samples:
   the dynamic consistency (final heel's distance to its target), the final heel speed and
@@ -120,9 +127,15 @@ TOLERANCES: dict[str, Tolerance] = {
     "torque": Tolerance(ROUNDOFF_REL, 1e-12),
     "violation": Tolerance(ROUNDOFF_REL, 1e-12),
     "speed": Tolerance(ROUNDOFF_REL, 1e-12),
+    "angle": Tolerance(ROUNDOFF_REL, 1e-12),
+    "rate": Tolerance(ROUNDOFF_REL, 1e-12),
 }
 """Tolerance per kind of quantity computed from the samples (module docstring: what was
 measured). The contact families' violations (N) take "force"'s."""
+
+UNITS = {"end_state": "rad, rad/s", "joint_bounds": "rad", "clearance": "m",
+         "torque_box": "of Q_max", "contact_A": "N", "contact_B": "N"}
+"""Unit of each constraint family's violation (``evaluator.VIOLATION_FAMILIES``)."""
 
 RESIM_FLOOR: dict[str, float] = {
     "dyn_consistency": 1e-8,
@@ -329,6 +342,50 @@ def _samples(log: RunLog, problem: Problem) -> _Samples:
     )
 
 
+@dataclass(frozen=True)
+class _Nodes:
+    """The method's own nodes as the log records them (/solver/nodes)."""
+
+    t: np.ndarray
+    """(K,) node times (s)."""
+    x: np.ndarray
+    """(K, 2n) the states (qa, p) of the active joints."""
+    Q: np.ndarray
+    """(K, n) their torques (N m)."""
+
+
+def _nodes(log: RunLog, problem: Problem) -> _Nodes | None:
+    """The logged nodes, None for a log without them (written before they were logged).
+
+    Raises:
+        RecheckError: the topic is there but its nodes cannot be the solution of this
+            problem (a column missing, a value not finite, times not increasing from 0 to
+            the swing's duration).
+    """
+    df = log.topics.get("/solver/nodes")
+    if df is None or df.empty:
+        return None
+    act = [j + 1 for j in problem.model.active]
+    where = f"{log.path}: topic /solver/nodes"
+    try:
+        t = df["t"].to_numpy(dtype=float)
+        q = df[[f"q_{j}" for j in act]].to_numpy(dtype=float)
+        p = df[[f"p_{j}" for j in act]].to_numpy(dtype=float)
+        Q = df[[f"Q_{j}" for j in act]].to_numpy(dtype=float)
+    except KeyError as exc:
+        raise RecheckError(f"{where} lacks column {exc}") from None
+    except (TypeError, ValueError):
+        raise RecheckError(f"{where} has a value that is not a number") from None
+    if not (np.isfinite(q).all() and np.isfinite(p).all() and np.isfinite(Q).all()):
+        raise RecheckError(f"{where} has a value of an active joint that is not finite")
+    T = problem.duration
+    if (len(t) < 2 or np.any(np.diff(t) <= 0) or t[0] != 0.0
+            or not np.isclose(t[-1], T, rtol=1e-9, atol=1e-12)):
+        raise RecheckError(f"{where}: the node times are not increasing from 0 to the "
+                           f"swing's duration {T:g} s")
+    return _Nodes(t, np.hstack([q, p]), Q)
+
+
 def linear_torque(t: np.ndarray, Q: np.ndarray):
     """t -> (n,) torques, straight lines between the samples ``Q`` (K, n) at times ``t``."""
     slope = np.diff(Q, axis=0) / np.diff(t)[:, None]
@@ -387,6 +444,33 @@ def _series(name: str, unit: str, logged: np.ndarray, recomputed: np.ndarray, t:
                  where)
 
 
+def _node_checks(problem: Problem, nodes: _Nodes, s: _Samples, logged_mesh: dict[str, Any]
+                 ) -> list[Check]:
+    """The rows that need the method's nodes: the fine grid's angles and rates are the
+    nodes' interpolant (``evaluator.fine_states``; the torques between nodes are the
+    method's own interpolant, which the log does not carry), and each constraint family's
+    violation at the nodes against the logged ``violations_mesh``."""
+    n = problem.n
+    active = list(problem.model.active)
+    X = ev.fine_states(problem, nodes.t, nodes.x, nodes.Q, s.t)
+    at = ev.sample(problem, X, s.Q)
+    out = [
+        _series("q from the nodes", "rad, active joints", s.qa, at["q"][:, active], s.t,
+                TOLERANCES["angle"]),
+        _series("dq from the nodes", "rad/s, active joints", s.dqa, at["dqa"], s.t,
+                TOLERANCES["rate"]),
+    ]
+    mesh_at = ev.sample(problem, nodes.x, nodes.Q)
+    end_err = ev.end_state_error(problem, nodes.x[:, :n], mesh_at["dqa"])
+    mesh = ev.violation_families(problem, mesh_at, nodes.Q, end_err)
+    for fam in ev.VIOLATION_FAMILIES:
+        lv = _num(logged_mesh.get(fam))
+        kind = "force" if fam.startswith("contact") else "violation"
+        out.append(Check(f"violations_mesh {fam} ({UNITS[fam]})", lv, mesh[fam],
+                         TOLERANCES[kind].of(lv), f"at the {len(nodes.t)} nodes"))
+    return out
+
+
 def _verdict(violations: dict[str, Any], dyn: Any) -> str:
     failed = ev.infeasibilities(violations, _num(dyn))
     return "feasible" if not failed else "infeasible: " + ", ".join(n for n, _, _ in failed)
@@ -408,10 +492,20 @@ def recheck(log: RunLog) -> Recheck:
     fine = ev.sample_rates(problem, s.qa, s.dqa, s.Q)
     end_err = ev.end_state_error(problem, s.qa, s.dqa)
     fams = ev.violation_families(problem, fine, s.Q, end_err)
-    mesh = logged.get("violations_mesh") or {}
+    logged_mesh = logged.get("violations_mesh") or {}
+    nodes = _nodes(log, problem)
     fom = ev.merits(problem, fine, s.Q, s.t)
 
     checks: list[Check] = []
+    if nodes is not None:
+        checks.extend(_node_checks(problem, nodes, s, logged_mesh))
+        n = problem.n
+        at = ev.sample(problem, nodes.x, nodes.Q)
+        mesh = ev.violation_families(problem, at, nodes.Q,
+                                     ev.end_state_error(problem, nodes.x[:, :n], at["dqa"]))
+        mesh_origin = "recomputed from /solver/nodes"
+    else:
+        mesh, mesh_origin = logged_mesh, "logged"
 
     def scalar(key: str, unit: str, value: float, kind: str, note: str = ""):
         lv = _num(logged.get(key))
@@ -437,17 +531,16 @@ def recheck(log: RunLog) -> Recheck:
         checks.append(Check("peak_torque (N m)", math.nan, max(fom["peak_torque"]), 0.0,
                             f"the log gives {len(peaks)} values for {problem.n} joints"))
     families = {}
-    units = {"end_state": "rad, rad/s", "joint_bounds": "rad", "clearance": "m",
-             "torque_box": "of Q_max", "contact_A": "N", "contact_B": "N"}
     logged_fams = logged.get("violations") or {}
     for fam in ev.VIOLATION_FAMILIES:
         node = _num(mesh.get(fam))
         value = max(fams[fam], node) if math.isfinite(node) else fams[fam]
         families[fam] = value
-        note = "" if value == fams[fam] else f"the nodes' (logged), fine grid {fams[fam]:.3g}"
+        note = "" if value == fams[fam] else \
+            f"the nodes' ({mesh_origin}), fine grid {fams[fam]:.3g}"
         lv = _num(logged_fams.get(fam))
         kind = "force" if fam.startswith("contact") else "violation"
-        checks.append(Check(f"violation {fam} ({units[fam]})", lv, value,
+        checks.append(Check(f"violation {fam} ({UNITS[fam]})", lv, value,
                             TOLERANCES[kind].of(lv), note))
     worst = ev.worst_family(logged_fams) or ev.worst_family(families)
     scalar("max_violation", "family's unit", max(families.values()),
@@ -480,7 +573,10 @@ def recheck(log: RunLog) -> Recheck:
                         if run.get(k) is not None)
     head = (f"{run.get('scenario')} / {run.get('method')}" + (f" ({details})" if details else "")
             + f", {run.get('status')}; problem "
-            f"from {origin}; {len(s.t)} samples, t = {s.t[0]:.6g} .. {s.t[-1]:.6g} s")
+            f"from {origin}; {len(s.t)} samples, t = {s.t[0]:.6g} .. {s.t[-1]:.6g} s; "
+            + (f"{len(nodes.t)} method nodes" if nodes is not None else
+               "no /solver/nodes (logged before they were): the nodes' violations are "
+               "the logged ones"))
     return Recheck(log.path, head, tuple(checks))
 
 

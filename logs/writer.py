@@ -117,11 +117,28 @@ def _messages(problem: Problem, result: SolveResult, motion: Motion | None):
             for k, t in enumerate(r["t"]):
                 yield "/evaluator/resim", to_ns(t), {"t": t, "q": _rows(r["q"], k),
                                                      "dq": _rows(r["dq"], k)}
+    if result.solution is not None:
+        yield from _node_messages(problem, result.solution)
     if result.costate is not None:
         c = result.costate
         w = np.asarray(c.w, dtype=float)
         for k, t in enumerate(np.asarray(c.t, dtype=float)):
             yield "/biped/costate", to_ns(t), {"t": t, "w": w[k].tolist()}
+
+
+def _node_messages(problem: Problem, sol):
+    """The /solver/nodes messages: the solution exactly as the method returned it (its
+    node values are copied, never recomputed, so a reader gets the evaluator's input)."""
+    m = problem.model
+    n, active = m.n, list(m.active)
+    x, Q = np.asarray(sol.x, dtype=float), np.asarray(sol.Q, dtype=float)
+    q6, p6, Q6 = (np.full((len(x), 6), np.nan) for _ in range(3))
+    q6[:, active], p6[:, active], Q6[:, active] = x[:, :n], x[:, n:], Q
+    for j, value in m.locked.items():
+        q6[:, j] = value
+    for k, t in enumerate(np.asarray(sol.t, dtype=float)):
+        yield "/solver/nodes", to_ns(t), {"t": float(t), "q": q6[k].tolist(),
+                                          "p": p6[k].tolist(), "Q": Q6[k].tolist()}
 
 
 def _attachment(problem: Problem) -> tuple[str, str, bytes]:
@@ -139,7 +156,12 @@ def _write(stream, problem: Problem, result: SolveResult, extra: dict[str, Any] 
     except Exception as exc:  # noqa: BLE001 - the log must exist even if the motion is broken
         note = f"motion not recorded: {type(exc).__name__}: {exc}"
         motion = None
-        messages = list(_messages(problem, replace(result, costate=None), None))
+        try:
+            messages = list(_messages(problem, replace(result, costate=None), None))
+        except Exception as exc2:  # noqa: BLE001 - nodes that cannot be written either
+            note += f"; nodes not recorded: {type(exc2).__name__}: {exc2}"
+            messages = list(_messages(problem, replace(result, costate=None, solution=None),
+                                      None))
     writer = Writer(stream, compression=CompressionType.ZSTD)
     writer.start(profile=PROFILE, library=f"gaitbench {provenance()['gaitbench_version']}")
     channels = {}

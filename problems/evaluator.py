@@ -294,6 +294,18 @@ def hermite_states(t_nodes, x_nodes, dx_nodes, t):
             + h01 * x_nodes[k + 1] + h11 * h * dx_nodes[k + 1])
 
 
+def fine_states(problem: Problem, t_nodes: np.ndarray, X: np.ndarray, Q: np.ndarray,
+                t: np.ndarray) -> np.ndarray:
+    """The states between a method's nodes at times ``t`` (spanning the nodes' first to
+    last), by the rule of step 2 of the module docstring: the cubic Hermite interpolant of
+    the node states ``X`` (K, 2n) and their derivatives f(x, Q) under the node torques
+    ``Q`` (K, n); the first and last sample are the end nodes' states exactly."""
+    dX = np.array(_batch(problem).rhs.map(len(t_nodes))(X.T, Q.T)).T
+    out = hermite_states(t_nodes, X, dX, t)
+    out[0], out[-1] = X[0], X[-1]
+    return out
+
+
 def resimulate(problem: Problem, solution: Solution, t_eval: np.ndarray):
     """Integrate the dynamics from x0 under the solution's torque interpolant.
 
@@ -346,10 +358,8 @@ def evaluate(problem: Problem, solution: Solution) -> Evaluation:
     if not np.isclose(t_nodes[-1], T, rtol=1e-9, atol=1e-12) or t_nodes[0] != 0.0:
         raise ValueError(f"solution grid spans [{t_nodes[0]}, {t_nodes[-1]}], expected [0, {T}]")
 
-    dX = np.array(batch.rhs.map(len(t_nodes))(X.T, Qn.T)).T
     t_fine = np.linspace(0.0, T, FINE_POINTS)
-    X_fine = hermite_states(t_nodes, X, dX, t_fine)
-    X_fine[0], X_fine[-1] = X[0], X[-1]
+    X_fine = fine_states(problem, t_nodes, X, Qn, t_fine)
     Q_fine = np.array([np.asarray(solution.torque(t), dtype=float).ravel() for t in t_fine])
 
     mesh = batch.evaluate(X, Qn)

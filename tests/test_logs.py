@@ -60,6 +60,27 @@ def vec(df, name, k=6):
     return df[[f"{name}_{i}" for i in range(1, k + 1)]].to_numpy()
 
 
+@pytest.mark.parametrize("name", ["table1", "table5_flexed_knee"])
+def test_the_solver_nodes_topic_is_the_solution_bit_for_bit(name, tmp_path):
+    """/solver/nodes holds what the evaluator judged: t, x = (qa, p) and Q of the
+    Solution, unchanged; a locked joint has its lock's angle and no momentum or torque."""
+    problem = paper_problem(name)
+    r = guess_result(problem)
+    log = read(write_log(tmp_path / "run.mcap", problem, r))
+    df = log.topics["/solver/nodes"]
+    m, n = problem.model, problem.n
+    act = list(m.active)
+    lock = [j for j in range(6) if j not in act]
+    np.testing.assert_array_equal(df["t"], r.solution.t)
+    np.testing.assert_array_equal(vec(df, "q")[:, act], r.solution.x[:, :n])
+    np.testing.assert_array_equal(vec(df, "p")[:, act], r.solution.x[:, n:])
+    np.testing.assert_array_equal(vec(df, "Q")[:, act], r.solution.Q)
+    np.testing.assert_array_equal(vec(df, "q")[:, lock], [[m.locked[j] for j in lock]] * NODES)
+    assert np.isnan(vec(df, "p")[:, lock]).all() and np.isnan(vec(df, "Q")[:, lock]).all()
+    assert list(log.topics["/solver/nodes"].columns) == [
+        "t", *(f"{f}_{j}" for f in ("q", "p", "Q") for j in range(1, 7))]
+
+
 def test_round_trip_of_the_method_nodes(table1, tmp_path):
     r = guess_result(table1)
     log = read(write_log(tmp_path / "run.mcap", table1, r))

@@ -91,6 +91,59 @@ def test_a_solved_log_rechecks_with_every_quantity_agreeing(solved):
     assert "from the 'scenario' record (the attached table1.toml is the same scenario)" in out
 
 
+def test_the_fine_grid_and_the_nodes_violations_come_back_from_the_logged_nodes(solved):
+    """The fine grid's angles and rates are the logged nodes' Hermite interpolant, and each
+    family's violation at the nodes is the logged violations_mesh, bit for bit."""
+    problem, r, _, rc = solved
+    by = rows(rc)
+    for key in ("q from the nodes", "dq from the nodes",
+                *(f"violations_mesh {f}" for f in r.evaluation.violations_mesh)):
+        assert by[key].difference == 0.0 and by[key].agrees, key
+    assert f"{len(r.solution.t)} method nodes" in rc.head
+
+
+def test_nodes_that_are_not_the_judged_solution_disagree(solved, tmp_path):
+    """A log whose nodes were moved after the evaluation (one interior node's hip angle
+    by 1e-4 rad): the fine grid no longer follows from them."""
+    problem, r, _, _ = solved
+    x = r.solution.x.copy()
+    k = len(x) // 2
+    x[k, 0] += 1e-4
+    moved = replace(r, solution=replace(r.solution, x=x))
+    rc = recheck(read(write_log(tmp_path / "moved.mcap", problem, moved)))
+    assert "q from the nodes" in names(rc)
+    worst = rows(rc)["q from the nodes"]
+    assert abs(worst.difference) == pytest.approx(1e-4, rel=1e-6)
+    assert f"t = {r.solution.t[k]:.6g} s, column 1" in worst.note
+    # the samples themselves are untouched, so the evaluator's numbers still agree
+    assert "energy_J" not in names(rc) and "feasible" not in names(rc)
+
+
+def test_a_log_without_nodes_takes_the_nodes_violations_from_the_log(solved, tmp_path,
+                                                                     monkeypatch):
+    """Logs written before /solver/nodes existed: recheck as before, and say so."""
+    from gaitbench.logs import writer
+
+    problem, r, _, _ = solved
+    monkeypatch.setattr(writer, "_node_messages", lambda problem, sol: iter(()))
+    rc = recheck(read(write_log(tmp_path / "old.mcap", problem, r)))
+    assert rc.disagreements == ()
+    assert "no /solver/nodes" in rc.head
+    assert "q from the nodes" not in rows(rc) and "violation end_state" in rows(rc)
+
+
+def test_nodes_with_a_missing_active_value_cannot_be_rechecked(solved, tmp_path):
+    problem, r, _, _ = solved
+    Q = r.solution.Q.copy()
+    Q[3, 1] = math.nan
+    bad = write_log(tmp_path / "nan.mcap", problem, replace(r, solution=replace(
+        r.solution, Q=Q)))
+    code, out, err = inspect(bad)
+    assert (code, out) == (2, "")
+    assert err == (f"gaitbench: error: {bad}: topic /solver/nodes has a value of an active "
+                   "joint that is not finite\n")
+
+
 def test_an_altered_evaluation_record_is_named(solved, tmp_path):
     """energy_J 1 % up in the evaluation record (and so in the run record's copy), and the
     run record's copy of the cost, which the results table also shows, doubled."""
