@@ -13,9 +13,8 @@ from typing import Any
 import pandas as pd
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
-from mcap.records import Chunk
-from mcap.stream_reader import StreamReader
 
+from . import integrity
 from .encoding import NS_PER_S, SCHEMA_VERSION, schema
 from .errors import LogError
 from .layout import FOXGLOVE_TOPICS, MESSAGE_ENCODING, TOPICS
@@ -151,10 +150,16 @@ def _open(path: Path, stream):
 
 def check(path: str | Path) -> dict[str, dict[str, Any]]:
     """The checks of ``read`` that need no message decoded: both magics, the summary, the
-    run record and its schema version, the footer's CRC of the summary section, and every
-    chunk's CRC over its decompressed bytes (about 15 ms for a 1 MB log, where ``read``
-    takes 0.35 s). Before 2026-12-21 a chunk damaged in the middle passed, so a resumed
-    suite kept the run while ``plot`` and ``features`` refused its log (crash audit).
+    run record and its schema version, the footer's CRC of the summary section, every
+    chunk's CRC over its decompressed bytes, and the indexes and counts a seeking reader
+    (Foxglove) finds the messages by: every message index against its chunk's messages, the
+    summary's chunk indexes against the chunks and those message indexes, the statistics
+    record against the file (``integrity``). About 8 ms for a 1 MB log (4 chunks, 9k
+    messages, 2-core AMD EPYC guest), where ``read`` takes 0.25-0.35 s. Before 2026-12-21 a
+    chunk damaged in the middle passed, so a resumed suite kept the run while ``plot`` and
+    ``features`` refused its log (crash audit); before 2026-12-25 a damaged message index
+    passed ``check`` and ``read`` alike, and Foxglove would have shown the messages it
+    points at wrongly or not at all.
 
     Returns:
         The metadata records (as ``RunLog.metadata``), to tell whose run the log is.
@@ -164,16 +169,16 @@ def check(path: str | Path) -> dict[str, dict[str, Any]]:
     """
     path = Path(path)
     with _as_log_error(path), open(path, "rb") as stream:
-        _, metadata = _open(path, stream)
-        _check_summary_crc(path, stream)
-        stream.seek(0)
-        for record in StreamReader(stream, emit_chunks=True, validate_crcs=False).records:
-            if isinstance(record, Chunk) and record.uncompressed_crc:  # 0: none written
-                data = _decompressed(record)
-                if data is not None and zlib.crc32(data) != record.uncompressed_crc:
-                    raise LogError(f"{path}: corrupt MCAP file (a chunk at log time "
-                                   f"{record.message_start_time} ns fails its CRC)")
+        reader, metadata = _open(path, stream)
+        _verify(path, stream, reader)
     return metadata
+
+
+def _verify(path: Path, stream, reader) -> None:
+    """The summary's CRC, then every record of the file against the others."""
+    _check_summary_crc(path, stream)
+    stream.seek(0)
+    integrity.verify(path, stream.read(), reader.get_summary())
 
 
 def _check_summary_crc(path: Path, stream) -> None:
@@ -193,24 +198,6 @@ def _check_summary_crc(path: Path, stream) -> None:
     covered = stream.read(footer + 9 + 16 - summary_start)
     if zlib.crc32(covered) != crc:
         raise LogError(f"{path}: corrupt MCAP file (its summary section fails its CRC)")
-
-
-def _decompressed(chunk: Chunk) -> bytes | None:
-    """A chunk's records as bytes (None for a compression this check cannot undo)."""
-    if chunk.compression == "":
-        return chunk.data
-    if chunk.compression == "zstd":
-        import zstandard
-
-        return zstandard.ZstdDecompressor().decompress(
-            chunk.data, max_output_size=chunk.uncompressed_size)
-    if chunk.compression == "lz4":
-        try:
-            import lz4.frame
-        except ImportError:
-            return None
-        return lz4.frame.decompress(chunk.data)
-    return None
 
 
 @contextlib.contextmanager
