@@ -96,16 +96,20 @@ def _decode_record(path: Path, name: str, data: dict[str, str]) -> dict[str, Any
 
 
 def read(path: str | Path) -> RunLog:
-    """Read a log written by ``write_log``.
+    """Read a log written by ``write_log``, after the checks of ``check`` (7 ms of about
+    300 for a 1 MB log), so that a log ``read`` accepts is one a seeking reader such as
+    Foxglove finds the same messages in.
 
     Raises:
-        LogError: the file cannot be opened, is not MCAP, is truncated or corrupt, lacks the
-            ``run`` record, or was written with another schema version (the message names
-            the file).
+        LogError: the file cannot be opened, is not MCAP, is truncated or corrupt (its CRCs,
+            message indexes, chunk indexes or statistics disagree with its records), lacks
+            the ``run`` record, or was written with another schema version (the message
+            names the file).
     """
     path = Path(path)
     with _as_log_error(path), open(path, "rb") as stream:
         reader, metadata = _open(path, stream)
+        _verify(path, stream, reader)
         rows: dict[str, list] = {t: [] for t in TOPICS}
         for _, channel, message in reader.iter_messages(log_time_order=True):
             if channel.message_encoding != MESSAGE_ENCODING:
