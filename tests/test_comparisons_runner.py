@@ -208,17 +208,23 @@ def test_a_run_made_by_other_code_is_run_again_not_taken_as_finished(fake, tmp_p
     assert main(args) == 0 and CALLS == []
 
 
-@pytest.mark.parametrize("damage", ["delete", "truncate"])
+@pytest.mark.parametrize("damage", ["delete", "truncate", "index"])
 def test_a_finished_run_whose_log_is_gone_or_damaged_is_run_again(fake, tmp_path, capsys,
                                                                   damage):
+    """"index": a message index entry pointing at another channel's message, which Foxglove
+    would show and our linear reader did not notice (the run was kept before 2026-12-25)."""
     out = tmp_path / "r"
     args = ["run", "table1", "--methods", "fake", "--out", str(out)]
     assert main(args) == 0
     log = out / read_results(out).set_index("run_id").loc["table1__fake", "log"]
     if damage == "delete":
         log.unlink()
-    else:
+    elif damage == "truncate":
         log.write_bytes(log.read_bytes()[:1000])
+    else:
+        from test_logs_index import garble_an_index_entry
+
+        garble_an_index_entry(log, log)
     CALLS.clear()
     assert main(args) == 0
     assert CALLS == [("table1", "fake-guess", None)]
