@@ -172,7 +172,7 @@ def finished_runs(finished, out: Path, digests: dict[str, str], wanted: set[str]
                    if isinstance(made_by, str) and made_by
                    else "it has no code digest (an older results table)")
         elif isinstance(log, str) and log and name in digests and label in code:
-            try:  # only rows this selection runs or takes guesses from (15 ms a log)
+            try:  # only rows this selection runs or takes guesses from (about 10 ms a log)
                 why = not_its_log(check(out / log), name, made_by)
             except LogError as exc:
                 why = f"its log cannot be read ({exc})"

@@ -92,7 +92,7 @@ from gaitbench.problems.biped import BIP, GRAVITY
 from gaitbench.problems.scenario import parse_scenario
 
 from .errors import LogError
-from .reader import RunLog, check, read
+from .reader import RunLog, read
 
 
 class RecheckError(LogError):
@@ -614,10 +614,10 @@ def table(rc: Recheck) -> str:
 
 
 def load(path: str | Path) -> RunLog:
-    """``check`` then ``read`` (every chunk's CRC, then the messages).
+    """``read``, which makes every check of ``check`` (CRCs, indexes, statistics) before
+    it decodes a message.
 
     Raises:
         LogError: the file is damaged or not a gaitbench log (its message names it).
     """
-    check(path)
     return read(path)

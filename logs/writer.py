@@ -162,7 +162,9 @@ def _write(stream, problem: Problem, result: SolveResult, extra: dict[str, Any] 
             note += f"; nodes not recorded: {type(exc2).__name__}: {exc2}"
             messages = list(_messages(problem, replace(result, costate=None, solution=None),
                                       None))
-    writer = Writer(stream, compression=CompressionType.ZSTD)
+    # the data section's CRC is what covers the metadata records (run, evaluation, ...):
+    # MCAP puts no CRC of their own on them
+    writer = Writer(stream, compression=CompressionType.ZSTD, enable_data_crcs=True)
     writer.start(profile=PROFILE, library=f"gaitbench {provenance()['gaitbench_version']}")
     channels = {}
     for topic, name in TOPICS.items():

@@ -254,13 +254,13 @@ def test_a_statistics_channel_count_that_disagrees_with_the_file(log, tmp_path):
           f"the statistics record counts {n - 1} messages of {STATE} where the file holds {n}")
 
 
-def _copy_with_data_crc(src: Path, dst: Path) -> Path:
-    """``src`` rewritten by the plain mcap writer with the data section's CRC on (ours
-    leaves it off)."""
+def _copy_without_data_crc(src: Path, dst: Path) -> Path:
+    """``src`` rewritten by the plain mcap writer with the data section's CRC off, as our
+    writer wrote logs before 2026-12-25."""
     with open(src, "rb") as f, open(dst, "wb") as out:
         reader = make_reader(f)
         summary = reader.get_summary()
-        w = Writer(out, compression=CompressionType.ZSTD, enable_data_crcs=True)
+        w = Writer(out, compression=CompressionType.ZSTD, enable_data_crcs=False)
         w.start(profile=reader.get_header().profile, library="test")
         sids = {i: w.register_schema(s.name, s.encoding, s.data)
                 for i, s in summary.schemas.items()}
@@ -274,10 +274,12 @@ def _copy_with_data_crc(src: Path, dst: Path) -> Path:
     return dst
 
 
-def test_a_data_section_crc_when_written_covers_metadata_and_indexes(log, tmp_path):
-    """A digit changed in the run record is caught only where the writer wrote the data
-    section's CRC; our writer does not, so there it passes."""
-    for source, crc in ((log, False), (_copy_with_data_crc(log, tmp_path / "crc.mcap"), True)):
+def test_the_data_section_crc_covers_the_metadata_records(log, tmp_path):
+    """A letter changed in the run record ("converged" -> "konverged") is caught by the data
+    section's CRC, which our writer writes; a log written without it (before 2026-12-25)
+    still reads, and there nothing protects the metadata."""
+    old = _copy_without_data_crc(log, tmp_path / "old.mcap")
+    for source, crc in ((log, True), (old, False)):
         check(source)
         data = bytearray(source.read_bytes())
         at = data.find(b'"converged"')
