@@ -45,8 +45,9 @@ class SweepKey:
     """The method label as given, overrides included."""
     code_digest: str
     """``code_digest.label_digest`` of the label (the problem's, the method's and its
-    options' code, the numerical packages' versions) combined with ``comparisons/sweep.py``'s
-    source, which builds each cell."""
+    options' code, the numerical packages' versions) combined with the source of
+    ``comparisons/sweep.py``, which builds each cell, and of ``sweep_warm.py``, which
+    rebuilds a resumed sweep's warm starts."""
     obstacle_height_m: str
     """The obstacle height every cell has (m): ``--obstacle`` or the scenario's."""
     lengths: str
@@ -113,6 +114,8 @@ class Kept:
     """Bytes of the file that are whole lines: an incomplete last line starts here."""
     dropped: str
     """Why a last line was dropped ('' when none was)."""
+    converged: frozenset[Cell] = frozenset()
+    """The kept cells whose row says success: the ones that may be warm-start sources."""
 
 
 def _some(names: list[str]) -> str:
@@ -194,6 +197,7 @@ def read_kept(path: Path, key: SweepKey, grid: set[Cell]) -> Kept:
         raise _fail(path, f"not a sweep table of this gaitbench ({why})")
     kept: dict[Cell, str] = {}
     where: dict[Cell, int] = {}
+    converged: set[Cell] = set()
     at = {c: k for k, c in enumerate(COLUMNS)}
     for number, line, values in records[1:]:
         if len(values) != len(COLUMNS):
@@ -211,7 +215,9 @@ def read_kept(path: Path, key: SweepKey, grid: set[Cell]) -> Kept:
             raise _fail(path, f"line {number}: L={cell[0]!r} T={cell[1]!r} is on line "
                         f"{where[cell]} too")
         kept[cell], where[cell] = line, number
-    return Kept(kept, True, len(body.encode("utf-8")), dropped)
+        if values[at["success"]] == "True":
+            converged.add(cell)
+    return Kept(kept, True, len(body.encode("utf-8")), dropped, frozenset(converged))
 
 
 def _cell(path: Path, number: int, values: list[str], at: dict[str, int]) -> Cell:
