@@ -9,11 +9,17 @@ In parallel (--jobs N, or a Dask cluster) the step lengths are cut into N contig
 one task each; warm starts stay inside a band, so each band's first cell starts cold. With
 one job there is one band: the whole grid is one serpentine.
 
-Each finished cell is appended to ``sweep.partial.csv`` at once; ``--resume`` continues an
-interrupted sweep from it (``sweep_table``: a kept cell is never solved again, and only a
-sweep with the same key may be continued). The kept cells' solutions are not stored, so in
-a resumed sweep the first cell solved in each band starts cold, and the others from a
-neighbour solved in the same session.
+Each finished cell is appended to ``sweep.partial.csv`` at once, and a converged cell's
+warm data (what a warm start reads of its solution) are stored just before it in
+``sweep.warm/`` (``sweep_warm``); ``--resume`` continues an interrupted sweep from them
+(``sweep_table``: a kept cell is never solved again, and only a sweep with the same key may
+be continued). A kept cell whose warm data load is a warm-start source as if it had been
+solved in this session, so a resumed sweep solves every cell from the same neighbour and
+gives the same table as an uninterrupted one (with the same --jobs); a kept cell whose warm
+data are missing or damaged keeps its row but starts no neighbour (the resume says which).
+The warm data are removed once ``sweep.csv`` is written: no later command reads them (a
+sweep's key holds its grid, so a finished sweep is never continued), and they take ~100 KB
+a cell (``sweep_warm``).
 """
 
 from __future__ import annotations
@@ -30,8 +36,9 @@ from typing import TextIO
 import numpy as np
 import pandas as pd
 
-from gaitbench.problems import Scenario
+from gaitbench.problems import Scenario, SolveResult
 
+from . import sweep_warm
 from .environment import stamp
 from .errors import ResultsFileError, UsageError
 from .executors import check
@@ -49,13 +56,15 @@ from .sweep_table import (
     read_kept,
     row_text,
 )
+from .sweep_warm import WARM_DIR, Warm
 
 MAX_COUNT = 1000
 """Most values on one axis of a sweep (a million cells in all; one cell is ~1 s)."""
 
-OUTPUTS = ("sweep.csv", "sweep.partial.csv", "sweep_energy.png", "sweep_energy.pdf",
+OUTPUTS = ("sweep.csv", "sweep.partial.csv", WARM_DIR, "sweep_energy.png", "sweep_energy.pdf",
            "sweep_success.png", "sweep_success.pdf")
-"""The files a sweep writes into its directory (the partial file while it runs)."""
+"""The files a sweep writes into its directory (the partial file and the warm data's
+directory while it runs)."""
 
 
 def parse_range(text: str, what: str) -> np.ndarray:
@@ -98,23 +107,79 @@ class Band:
     """Band number (a column of the rows)."""
     done: frozenset[Cell] = frozenset()
     """Cells (L, T) an earlier session of the sweep solved: not solved again."""
+    warm: dict[Cell, Warm] = dataclasses.field(default_factory=dict)
+    """The warm data of those of the ``done`` cells that may start a neighbour
+    (``sweep_warm``)."""
 
 
 def bands(base: Scenario, lengths, durations, label: str, obstacle: float | None,
-          count: int, done: frozenset[Cell] = frozenset()) -> list[Band]:
+          count: int, done: frozenset[Cell] = frozenset(),
+          warm: dict[Cell, Warm] | None = None) -> list[Band]:
     """The grid cut into ``count`` bands of contiguous step lengths (fewer if there are
-    fewer lengths), each told which of its cells are ``done``."""
+    fewer lengths), each told which of its cells are ``done`` and given their ``warm``
+    data."""
     groups = [g for g in np.array_split(np.asarray(lengths, float), max(count, 1)) if g.size]
     out = []
     for k, g in enumerate(groups):
         ls, ts = tuple(float(v) for v in g), tuple(float(v) for v in durations)
         mine = frozenset(c for c in done if c[0] in ls)
-        out.append(Band(base, ls, ts, label, obstacle, k, mine))
+        data = {c: a for c, a in (warm or {}).items() if c in mine}
+        out.append(Band(base, ls, ts, label, obstacle, k, mine, data))
     return out
 
 
+def pending(base: Scenario, lengths, durations, label: str, obstacle: float | None,
+            count: int, done: frozenset[Cell] = frozenset(),
+            warm: dict[Cell, Warm] | None = None) -> list[Band]:
+    """The ``bands`` that have a cell to solve (a band of only ``done`` cells is not run)."""
+    return [b for b in bands(base, lengths, durations, label, obstacle, count, done, warm)
+            if len(b.done) < len(b.lengths) * len(b.durations)]
+
+
+def cell_name(L: float, T: float) -> str:
+    """How a row's ``warm_from`` and the notes name a cell: ``L0.500_T0.320``."""
+    return f"L{L:.3f}_T{T:.3f}"
+
+
+def _scenario(band: Band, L: float, T: float) -> Scenario:
+    """The cell (L, T) of ``band``: its base scenario with the step, swing time and name
+    (and the sweep's obstacle) replaced."""
+    changes = dict(name=f"{band.base.name}_L{L:.3f}_T{T:.3f}", step_length=L, duration=T)
+    if band.obstacle is not None:
+        changes["obstacle_height"] = band.obstacle
+    return dataclasses.replace(band.base, **changes)
+
+
+def _nearest(band: Band, method: str, options, solved: dict, near: list, stream):
+    """(cell, result) of the first of ``near`` that can start a solve, (None, None) when
+    none can. A kept cell's result is rebuilt from its warm data when first taken; one that
+    cannot be (data that load but do not fit its NLP) is no source from then on, as if it
+    had never been one, and ``stream`` is told."""
+    from gaitbench.methods.interrupts import honour_stop
+    from gaitbench.problems import Problem
+
+    for c in near:
+        got = solved[c]
+        if isinstance(got, SolveResult):
+            return c, got
+        L, T = band.lengths[c[0]], band.durations[c[1]]
+        try:
+            got = sweep_warm.warm_result(got, Problem(_scenario(band, L, T)), method, options)
+        except Exception as exc:
+            honour_stop()  # an interrupt lost as an error is a stop
+            del solved[c]
+            if stream is not None:
+                print(f"note: kept cell {cell_name(L, T)} cannot be a warm start: "
+                      f"{type(exc).__name__}: {exc}".splitlines()[0], file=stream)
+            continue
+        solved[c] = got
+        return c, got
+    return None, None
+
+
 def solve_band(band: Band, stream: TextIO | None = None,
-               on_row: Callable[[dict], None] | None = None) -> list[dict]:
+               on_row: Callable[[dict, Warm | None], None] | None = None
+               ) -> list[tuple[dict, Warm | None]]:
     """One row per cell of the band: step_length, duration, band, success (the solver's
     test), feasible (the evaluator's, ``problems.evaluator.FEASIBILITY_TOL``), status,
     energy_J (J), max_violation (unit of worst_constraint's family), worst_constraint,
@@ -122,9 +187,11 @@ def solve_band(band: Band, stream: TextIO | None = None,
     iterations (the solver's, every attempt of the cell), warm_from (the cell whose
     solution it started from, ``L0.500_T0.320``; empty for a cold start), and
     message: why the cell failed (the solver's reason, or the error that left it without
-    a problem, e.g. an unreachable step). The band's ``done`` cells are skipped: no row,
-    and no warm start from them (their solutions are not at hand). ``on_row`` is called
-    with each row as its cell is done."""
+    a problem, e.g. an unreachable step). Each row comes with its cell's warm data
+    (``sweep_warm.warm_arrays``) when it converged, else None. The band's ``done`` cells
+    are skipped (no row); those with ``warm`` data start their neighbours as if solved
+    here, in the order they would have been. ``on_row`` is called with each row and its
+    warm data as its cell is done."""
     from gaitbench.methods import solve
     from gaitbench.methods.interrupts import honour_stop
     from gaitbench.problems import Problem
@@ -135,24 +202,26 @@ def solve_band(band: Band, stream: TextIO | None = None,
     label = parse_label(band.label)
     options = build_options(label)
     lengths, durations = band.lengths, band.durations
-    solved: dict[tuple[int, int], object] = {}
-    rows = []
+    # solved cells by grid index, in the order they were solved (ties of distance go to
+    # the earlier): results, or a kept cell's warm data until it is first taken
+    solved: dict[tuple[int, int], SolveResult | Warm] = {}
+    rows: list[tuple[dict, Warm | None]] = []
     for i, j in _order(len(lengths), len(durations)):
         L, T = lengths[i], durations[j]
         if (L, T) in band.done:
+            if (L, T) in band.warm:
+                solved[(i, j)] = band.warm[(L, T)]
             continue
-        changes = dict(name=f"{band.base.name}_L{L:.3f}_T{T:.3f}", step_length=L, duration=T)
-        if band.obstacle is not None:
-            changes["obstacle_height"] = band.obstacle
         near = sorted(solved, key=lambda c: abs(c[0] - i) + abs(c[1] - j))
-        warm = near[0] if near else None
+        warm, guess = _nearest(band, label.method, options, solved, near, stream)
+        data = None
         row = dict(step_length=L, duration=T, band=band.index, success=False,
                    feasible=None, status="error", energy_J=math.nan, max_violation=math.nan,
                    worst_constraint="", failed_checks="", solve_s=math.nan,
                    iterations=math.nan, warm_from="", message="")
         try:
-            problem = Problem(dataclasses.replace(band.base, **changes))
-            res = solve(problem, label.method, options, solved.get(warm))
+            problem = Problem(_scenario(band, L, T))
+            res = solve(problem, label.method, options, guess)
             ev = res.evaluation
             checks = failed_checks(ev.violations or {}, ev.dyn_consistency) if ev else ""
             row.update(success=bool(res.success), status=res.status,
@@ -164,17 +233,18 @@ def solve_band(band: Band, stream: TextIO | None = None,
                        iterations=res.stats.get("iterations", math.nan),
                        message="" if res.success else res.message,
                        warm_from="" if warm is None else
-                       f"L{lengths[warm[0]]:.3f}_T{durations[warm[1]]:.3f}")
+                       cell_name(lengths[warm[0]], durations[warm[1]]))
             if res.success:
                 solved[(i, j)] = res
+                data = sweep_warm.warm_arrays(res)
         except Exception as exc:  # an unreachable step is a cell, not a crash
             honour_stop()  # ... but an interrupt lost as an error is a stop
             row["message"] = f"{type(exc).__name__}: {exc}".splitlines()[0]
-        rows.append(row)
+        rows.append((row, data))
         if stream is not None:
             print(cell_line(row), file=stream, flush=True)
         if on_row is not None:
-            on_row(row)
+            on_row(row, data)
     return rows
 
 
@@ -214,8 +284,9 @@ def check_label(label_text: str) -> None:
 def run_sweep(base, lengths, durations, label_text: str, obstacle: float | None,
               stream: TextIO, *, workers: int = 1, executor: str = "local",
               scheduler: str | None = None,
-              on_row: Callable[[dict], None] | None = None,
-              done: frozenset[Cell] = frozenset()) -> pd.DataFrame:
+              on_row: Callable[[dict, Warm | None], None] | None = None,
+              done: frozenset[Cell] = frozenset(),
+              warm: dict[Cell, Warm] | None = None) -> pd.DataFrame:
     """The rows (see ``solve_band``) of the cells not in ``done``, in grid order (length,
     then duration).
 
@@ -223,26 +294,28 @@ def run_sweep(base, lengths, durations, label_text: str, obstacle: float | None,
         workers: bands solved in parallel (local processes or local Dask workers).
         executor: 'local' or 'dask'.
         scheduler: address of a running Dask scheduler (None: a local cluster).
-        on_row: called with each row once it is back in this process (each cell with one
-            local job, each band's cells together otherwise).
+        on_row: called with each row and its warm data (``solve_band``) once it is back in
+            this process (each cell with one local job, each band's cells together
+            otherwise).
         done: cells (L, T) solved by an earlier session: skipped, and a band of only such
             cells is not run.
+        warm: the warm data of some of the ``done`` cells (``sweep_warm.load``): they start
+            their neighbours as if solved in this session.
     """
     check(workers, executor, scheduler)
-    tasks = [b for b in bands(base, lengths, durations, label_text, obstacle, workers, done)
-             if len(b.done) < len(b.lengths) * len(b.durations)]
+    tasks = pending(base, lengths, durations, label_text, obstacle, workers, done, warm)
     check_label(label_text)  # a bad label stops here, not in every worker
     if workers == 1 and executor == "local":
-        rows = [r for band in tasks for r in solve_band(band, stream, on_row)]
+        rows = [r for band in tasks for r, _ in solve_band(band, stream, on_row)]
     else:
         rows = []
         for band_rows in run_stream(solve_band, tasks, workers=workers, executor=executor,
                                     scheduler=scheduler):
-            for r in band_rows:
+            for r, data in band_rows:
                 print(cell_line(r), file=stream, flush=True)
                 if on_row is not None:
-                    on_row(r)
-            rows += band_rows
+                    on_row(r, data)
+                rows.append(r)
     df = pd.DataFrame(rows, columns=list(CELL_COLUMNS))
     return df.sort_values(["step_length", "duration"], kind="stable").reset_index(drop=True)
 
@@ -283,8 +356,10 @@ def sweep_key(base: Scenario, label_text: str, obstacle: float | None, lengths,
 
     label = parse_label(label_text)
     code = label_digest(label.label, SPECS | {label.label: label})
-    # this module builds every cell (its name, its obstacle, its warm start, its row)
-    code = hashlib.sha256(f"{code}\0{source_digest(Path(__file__))}".encode()).hexdigest()
+    # this module builds every cell (its name, its obstacle, its warm start, its row), and
+    # sweep_warm the warm starts of a resumed sweep from its stored data
+    sources = "\0".join(source_digest(Path(f)) for f in (__file__, sweep_warm.__file__))
+    code = hashlib.sha256(f"{code}\0{sources}".encode()).hexdigest()
     height = base.obstacle_height if obstacle is None else obstacle
     return SweepKey(base.name, base.digest(), label_text, code[:DIGEST_CHARS],
                     repr(float(height)), grid_text(lengths), grid_text(durations))
@@ -363,6 +438,36 @@ def _resumable(out: Path, key: SweepKey, grid: set[Cell], stream: TextIO) -> Kep
     return Kept({}, False, 0, "")
 
 
+NOTES_SHOWN = 10
+"""Kept cells named one by one when their warm data cannot be used (the rest counted)."""
+
+
+def _kept_warm(directory: Path, key: SweepKey, method: str, kept: Kept, tasks: list[Band],
+               stream: TextIO) -> dict[Cell, Warm]:
+    """The warm data of the kept converged cells of the bands to run (``tasks``), each
+    checked (``sweep_warm.load``); the ones that cannot be used are named on ``stream``:
+    their rows are kept, they only start no neighbour."""
+    wanted = sorted(c for band in tasks for c in band.done & kept.converged)
+    if not wanted:
+        return {}
+    warm, lost = {}, []
+    for cell in wanted:
+        data, why = sweep_warm.load(directory, cell, key, method)
+        if data is None:
+            lost.append((cell, why))
+        else:
+            warm[cell] = data
+    print(f"gaitbench sweep: warm starts from {len(warm)} of the {len(wanted)} kept converged "
+          f"cell(s) beside the cells to solve ({directory})", file=stream, flush=True)
+    for (L, T), why in lost[:NOTES_SHOWN]:
+        print(f"note: kept cell {cell_name(L, T)} cannot be a warm start (its row is kept): "
+              f"{why}", file=stream)
+    if len(lost) > NOTES_SHOWN:
+        print(f"note: and {len(lost) - NOTES_SHOWN} more kept cell(s) cannot be warm starts",
+              file=stream)
+    return warm
+
+
 def _finished_code(path: Path) -> int:
     """The exit code of the sweep in ``path``: 1 when a cell failed, as after solving."""
     success = pd.read_csv(path, dtype={"success": str}, keep_default_na=False)["success"]
@@ -376,34 +481,51 @@ def _sweep_in(args, base, key: SweepKey, lengths, durations, out: Path, stream: 
     from .figures import save
 
     started = stamp()  # before the first solve: a commit made while it runs is not its code
-    partial = out / "sweep.partial.csv"
+    partial, warm_dir = out / "sweep.partial.csv", out / WARM_DIR
+    method = parse_label(args.method).method
     lines = dict(kept.lines)
     fresh = not kept.has_header  # the first write replaces the file, header first
     if kept.dropped and kept.has_header:
         os.truncate(partial, kept.end)  # a line cut short: the next one starts after it
+    done = frozenset(kept.lines)
+    warm = _kept_warm(warm_dir, key, method, kept, pending(
+        base, lengths, durations, args.method, args.obstacle, args.jobs, done), stream)
 
-    def keep(row: dict) -> None:  # each finished cell on disk at once: Ctrl-C keeps it
+    def keep(row: dict, data: Warm | None) -> None:  # each finished cell on disk at once
         nonlocal fresh
+        cell = (row["step_length"], row["duration"])
+        if fresh:  # an earlier sweep's warm data go with its partial file
+            sweep_warm.remove(warm_dir)
+        # the entry before the line: a kept converged cell has its warm data
+        if data is not None:
+            sweep_warm.write(warm_dir, cell, key, method, data)
+        else:
+            sweep_warm.discard(warm_dir, cell)
         line = row_text(row, key, started)
         append(partial, (HEADER if fresh else "") + line, fresh)
         fresh = False
-        lines[(row["step_length"], row["duration"])] = line
+        lines[cell] = line
 
     try:
         run_sweep(base, lengths, durations, args.method, args.obstacle, stream,
                   workers=args.jobs, executor=args.executor, scheduler=args.scheduler,
-                  on_row=keep, done=frozenset(kept.lines))
+                  on_row=keep, done=done, warm=warm)
     except KeyboardInterrupt:
         if lines:  # this sweep's cells (an earlier sweep's partial file is not them)
-            print(f"interrupted: the {len(lines)} finished cell(s) are in {partial} (the "
-                  "same command with --resume continues the sweep)", file=stream)
+            print(f"interrupted: the {len(lines)} finished cell(s) are in {partial}, the "
+                  f"converged ones' warm data in {warm_dir} (the same command with --resume "
+                  "continues the sweep)", file=stream)
         raise
     tmp = out / ".sweep.csv.tmp"
     # every cell once, in grid order, each line as it was written when its cell was done
     tmp.write_text(HEADER + "".join(lines[c] for c in sorted(lines)),
                    encoding="utf-8")
-    remove_outputs(out, tuple(n for n in OUTPUTS if n != "sweep.partial.csv"))
+    remove_outputs(out, tuple(n for n in OUTPUTS if n not in ("sweep.partial.csv", WARM_DIR)))
     tmp.replace(out / "sweep.csv")
+    # no later command reads the warm data (a finished sweep is not continued: its key
+    # holds the grid), and they are large; gone before the partial file, whose presence
+    # is what says the sweep is unfinished
+    sweep_warm.remove(warm_dir)
     partial.unlink(missing_ok=True)
     df = pd.read_csv(out / "sweep.csv", dtype={"success": str, "feasible": str})
     df = df.assign(success=df["success"] == "True", feasible=df["feasible"] == "True")

@@ -314,45 +314,53 @@ def _cell_lines(out_text: str) -> list[str]:
     return [line for line in out_text.splitlines() if line.startswith("L=")]
 
 
-@pytest.mark.parametrize(("jobs", "kept", "bands_run"), [("1", 3, 1), ("2", 3, 2), ("2", 4, 1)])
+@pytest.mark.parametrize(("jobs", "kept", "cold"), [("1", 3, 0), ("2", 3, 1), ("2", 4, 1)])
 def test_a_resumed_sweep_solves_only_the_missing_cells_and_keeps_the_others_as_they_were(
-        stand_in, monkeypatch, tmp_path, capsys, jobs, kept, bands_run):
+        stand_in, monkeypatch, tmp_path, capsys, jobs, kept, cold):
     """A sweep interrupted after ``kept`` of its six cells, resumed (with --jobs 2 too:
     bands of lengths (0.45, 0.46) and (0.47,)): only the missing cells are solved, each
     kept line is in sweep.csv byte for byte, every cell once in grid order, the numbers
     those of an uninterrupted sweep. With 4 kept the first band is finished and not run.
-    The kept cells' solutions are not stored: the first solved cell of each band starts
-    cold, and its row says so."""
+    The kept cells' warm data are stored: a band with a kept cell starts from it, only a
+    band with none (0.47 with --jobs 2) starts cold; with one job every cell starts from
+    the cell the uninterrupted sweep started it from."""
     out = tmp_path / "s"
     partial = _interrupted(monkeypatch, out, kept)
+    assert len(list((out / "sweep.warm").glob("*.npz"))) == kept
     capsys.readouterr()
     assert _resume_sweep(out, "--resume", "--jobs", jobs) == 0
     text = capsys.readouterr().out
     assert f"resuming {out / 'sweep.partial.csv'}: {kept} of 6 cell(s) kept, {6 - kept} to " \
            "solve" in text
     assert len(_cell_lines(text)) == 6 - kept
-    if jobs == "1":  # the solves happen in this process: count them
-        assert len(GUESSES) == 6 - kept and GUESSES[0] is None
     table = (out / "sweep.csv").read_bytes()
     header, *old = partial.splitlines(keepends=True)
     assert table.startswith(header)
     assert all(table.count(line) == 1 for line in old)
-    assert not (out / "sweep.partial.csv").exists()
+    assert not (out / "sweep.partial.csv").exists() and not (out / "sweep.warm").exists()
     df = pd.read_csv(out / "sweep.csv", keep_default_na=False)
     cells = list(zip(df["step_length"], df["duration"], strict=True))
     assert len(cells) == 6 and cells == sorted(set(cells))
-    if jobs == "1":
+    if jobs == "1":  # the solves happen in this process: their guesses are the same
+        resumed = list(GUESSES)
+        assert len(resumed) == 6 - kept and None not in resumed
+        GUESSES.clear()
         assert _resume_sweep(tmp_path / "whole") == 0
+        assert GUESSES[kept:] == resumed
         pd.testing.assert_frame_equal(_cells(tmp_path / "whole"), _cells(out))
+        whole = pd.read_csv(tmp_path / "whole" / "sweep.csv", keep_default_na=False)
+        assert list(whole["warm_from"]) == list(df["warm_from"])
     before = pd.read_csv(io.BytesIO(partial))
     was_kept = pd.Series(cells).isin(set(zip(before["step_length"], before["duration"],
                                              strict=True)))
     new = df[~was_kept.to_numpy()]
     assert len(new) == 6 - kept
-    # in each band that ran, its first solved cell is cold, the others warm from new cells
-    assert (new["warm_from"] == "").sum() == new["band"].nunique() == bands_run
-    solved_now = {f"L{r.step_length:.3f}_T{r.duration:.3f}" for r in new.itertuples()}
-    assert set(new["warm_from"]) - {""} <= solved_now
+    assert (new["warm_from"] == "").sum() == cold
+    # every warm start is from a cell of the same band, kept or solved now
+    for r in new[new["warm_from"] != ""].itertuples():
+        band = df[df["band"] == r.band]
+        assert r.warm_from in {f"L{a:.3f}_T{b:.3f}" for a, b in zip(
+            band["step_length"], band["duration"], strict=True)}
     for name in ("sweep_energy", "sweep_success"):
         assert (out / f"{name}.png").exists() and (out / f"{name}.pdf").exists()
 
@@ -441,7 +449,9 @@ def test_a_last_line_without_its_end_is_dropped_with_a_note_and_solved_again(
         assert "2 of 6 cell(s) kept, 4 to solve" in text and len(_cell_lines(text)) == 4
         assert len(GUESSES) == 4
         table = (out / "sweep.csv").read_bytes()
-        assert table.count(b"\n") == 7 and last[:-cut] + b"\n" not in table
+        assert table.count(b"\n") == 7
+        if cut > 1:  # with only its line end lost, the cell solved again may give that line
+            assert last[:-cut] + b"\n" not in table
         assert all(table.count(line) == 1 for line in complete)
         df = pd.read_csv(out / "sweep.csv")
         assert len(set(zip(df["step_length"], df["duration"], strict=True))) == 6
@@ -548,3 +558,124 @@ def test_a_kept_failure_whose_message_spans_lines_is_kept_whole(stand_in, monkey
     assert all(row.count(b'"IPOPT stopped\n') == 1 and table.count(row) == 1 for row in kept)
     df = pd.read_csv(out / "sweep.csv")
     assert len(df) == 6 and (df["message"] == "IPOPT stopped\nat max_iter").all()
+
+
+# --- the kept cells' warm data ----------------------------------------------------------
+
+L2 = float(np.linspace(0.45, 0.47, 3)[1])
+"""The second step length of RESUME_GRID, as the grid has it (0.45999999999999996)."""
+
+
+def _entry(out, L, T) -> Path:
+    """A cell's warm data: its file is named by the grid's values, exactly."""
+    return out / "sweep.warm" / f"L{L!r}_T{T!r}.npz"
+
+
+def _rewrite_checksummed(path: Path) -> None:
+    """The entry with one number of its motion changed and its checksum left as it was."""
+    with np.load(path, allow_pickle=False) as data:
+        arrays = {name: data[name] for name in data.files}
+    arrays["x"] = arrays["x"].copy()
+    arrays["x"][1, 0] += 1e-9
+    np.savez_compressed(path, **arrays)
+
+
+@pytest.mark.parametrize(("how", "why"), [
+    ("missing", "is missing"),
+    ("cut", "is damaged (BadZipFile"),
+    ("bytes", "is damaged ("),
+    ("checksum", "is damaged (its arrays do not match their checksum)"),
+    ("other cell", "holds another cell ([0.45, 0.32])"),
+    ("other sweep", "is another sweep's (its method is 'stand-in:N=20', this sweep's "
+                    "'stand-in')"),
+])
+def test_a_kept_cell_whose_warm_data_cannot_be_used_keeps_its_row_and_starts_no_cell(
+        stand_in, monkeypatch, tmp_path, capsys, how, why):
+    """Interrupted after four cells; the warm data of the fourth, L=0.46 T=0.32, removed,
+    damaged, or replaced by another cell's or another sweep's entry. The resume names the
+    cell and why, keeps its row byte for byte, and starts L=0.47 T=0.32 from the nearest
+    cell that can start it (L=0.45 T=0.32, two cells away), not from that one; L=0.47
+    T=0.34 starts, as uninterrupted, from the kept L=0.46 T=0.34 (as near as L=0.47
+    T=0.32, and solved before it)."""
+    out = tmp_path / "s"
+    partial = _interrupted(monkeypatch, out, 4)
+    entry = _entry(out, L2, 0.32)
+    if how == "missing":
+        entry.unlink()
+    elif how == "cut":
+        entry.write_bytes(entry.read_bytes()[: entry.stat().st_size // 2])
+    elif how == "bytes":
+        entry.write_bytes(b"not an archive")
+    elif how == "checksum":
+        _rewrite_checksummed(entry)
+    elif how == "other cell":
+        entry.write_bytes(_entry(out, 0.45, 0.32).read_bytes())
+    else:  # another sweep's entry of the same cell
+        _interrupted(monkeypatch, tmp_path / "other", 4, "--method", "stand-in:N=20")
+        entry.write_bytes(_entry(tmp_path / "other", L2, 0.32).read_bytes())
+    capsys.readouterr()
+    assert _resume_sweep(out, "--resume") == 0
+    text = capsys.readouterr().out
+    assert "warm starts from 3 of the 4 kept converged cell(s)" in text
+    assert f"note: kept cell L0.460_T0.320 cannot be a warm start (its row is kept): " \
+           f"{_entry(out, L2, 0.32)} {why}" in text
+    assert GUESSES == ["table1_L0.450_T0.320", "table1_L0.460_T0.340"]
+    table = (out / "sweep.csv").read_bytes()
+    assert all(table.count(line) == 1 for line in partial.splitlines(keepends=True)[1:])
+    df = pd.read_csv(out / "sweep.csv", keep_default_na=False)
+    assert len(df) == 6 and df["success"].all()
+    new = df[df["step_length"] == 0.47].set_index("duration")["warm_from"]
+    assert dict(new) == {0.32: "L0.450_T0.320", 0.34: "L0.460_T0.340"}
+    assert not (out / "sweep.warm").exists()
+
+
+def test_another_sweeps_warm_data_go_with_its_files(stand_in, monkeypatch, tmp_path, capsys):
+    """A sweep.warm/ beside no partial file is an earlier sweep's output: a new sweep is
+    refused without --overwrite, and with it the earlier entries are gone once the first
+    cell is written, so a later --resume can only find this sweep's."""
+    out = tmp_path / "s"
+    _interrupted(monkeypatch, out, 2, "--method", "stand-in:N=20")
+    (out / "sweep.partial.csv").unlink()
+    stale = _entry(out, 0.45, 0.32).read_bytes()
+    (out / "sweep.warm" / "unrelated.npz").write_bytes(b"x")
+    capsys.readouterr()
+    assert _resume_sweep(out) == 2
+    assert f"{out / 'sweep.warm'} exists (an earlier run's output)" in capsys.readouterr().err
+    _interrupted(monkeypatch, out, 1, "--overwrite")
+    assert sorted(p.name for p in (out / "sweep.warm").iterdir()) == ["L0.45_T0.32.npz"]
+    assert _entry(out, 0.45, 0.32).read_bytes() != stale
+    assert _resume_sweep(out, "--resume") == 0
+    assert "warm starts from 1 of the 1 kept converged cell(s)" in capsys.readouterr().out
+    assert None not in GUESSES
+
+
+def test_a_kept_band_is_not_read_and_a_failed_cell_leaves_no_warm_data(
+        stand_in, monkeypatch, tmp_path, capsys):
+    """Only the kept cells of bands still to run are loaded: with --jobs 2 after four cells
+    the first band (0.45, 0.46) is finished, so its damaged entry is not even read. A cell
+    that does not converge stores nothing."""
+    out = tmp_path / "s"
+    _interrupted(monkeypatch, out, 4)
+    _entry(out, 0.45, 0.32).write_bytes(b"damaged")
+    capsys.readouterr()
+    assert _resume_sweep(out, "--resume", "--jobs", "2") == 0
+    text = capsys.readouterr().out
+    assert "warm starts from" not in text and "cannot be a warm start" not in text
+
+    def fail(problem, options, guess):
+        return SolveResult(problem.name, "collocation", False, "Maximum_Iterations_Exceeded",
+                           message="IPOPT: Maximum_Iterations_Exceeded", stats={"iterations": 7})
+
+    calls = []
+
+    def fail_then_stop(problem, options, guess):
+        calls.append(problem.name)
+        if len(calls) > 2:
+            raise KeyboardInterrupt
+        return fail(problem, options, guess) if len(calls) == 2 else _run(problem, options,
+                                                                           guess)
+
+    monkeypatch.setitem(registry._REGISTRY, "collocation",
+                        registry.MethodSpec("collocation", StandInOptions, fail_then_stop))
+    assert _resume_sweep(tmp_path / "f") == 130
+    assert [p.name for p in (tmp_path / "f" / "sweep.warm").iterdir()] == ["L0.45_T0.32.npz"]
