@@ -13,13 +13,12 @@ converged cell, ``L<L>_T<T>.npz`` (the cell's grid values as Python writes them,
   never used);
 - ``t`` (K,), ``x`` (K, 2n), ``Q`` (K, n): the solution, which every method's warm start
   re-samples;
-- collocation: ``w``, ``lam_x``, ``lam_g``, IPOPT's primal and dual vectors: the same NLP
-  restarts from them (``SchemeInterpolant``), another mesh or obstacle height gets its
-  multipliers carried over (``mesh_transfer``). The interpolant's NLP key and scheme table
-  are not stored but rebuilt from the cell's problem and the label's options
-  (``collocation.transcription``), as the solve that made them built them;
-- pmp: ``costate_t`` (K,), ``costate_w`` (K, 2n), what ``PMPOptions(guess='costate')``
-  reads (``guess='continuation'`` reads nothing of a guess).
+- the method's own arrays (``MethodSpec.warm_pack``; the method rebuilds its result from
+  them, ``warm_unpack``): for collocation ``w``, ``lam_x``, ``lam_g``, IPOPT's primal and
+  dual vectors (``methods/collocation/warm.py``: the same NLP restarts from them, another
+  mesh or obstacle height gets its multipliers carried over; the NLP's key is rebuilt,
+  not stored); for pmp ``costate_t`` (K,), ``costate_w`` (K, 2n), what
+  ``PMPOptions(guess='costate')`` reads.
 
 No other part of a result (evaluation, stats, history) is read by a warm start, so none
 is stored. Size: table1, collocation-hard-hs N = 100, 91 KB per cell (124 KB
@@ -42,7 +41,6 @@ from pathlib import Path
 import numpy as np
 
 from gaitbench.problems import Problem, SolveResult
-from gaitbench.problems.result import Costate, Solution
 
 from .sweep_table import Cell, SweepKey
 
@@ -61,22 +59,11 @@ def entry_name(cell: Cell) -> str:
 
 
 def warm_arrays(result: SolveResult) -> Warm | None:
-    """What a warm start of ``result.method`` reads of ``result`` (the module docstring
-    lists it), or None when the result has no solution to start from."""
-    sol = result.solution
-    if sol is None:
-        return None
-    out = {"t": np.asarray(sol.t, float), "x": np.asarray(sol.x, float),
-           "Q": np.asarray(sol.Q, float)}
-    vectors = [getattr(sol.torque, name, None) for name in ("w", "lam_x", "lam_g")]
-    if result.method == "collocation" and all(v is not None for v in vectors):
-        out.update(w=np.asarray(vectors[0], float).ravel(),
-                   lam_x=np.asarray(vectors[1], float).ravel(),
-                   lam_g=np.asarray(vectors[2], float).ravel())
-    if result.method == "pmp" and result.costate is not None:
-        out.update(costate_t=np.asarray(result.costate.t, float),
-                   costate_w=np.asarray(result.costate.w, float))
-    return out
+    """What a warm start of ``result.method`` reads of ``result`` (``methods.warm_arrays``:
+    the solution and the method's own arrays), or None when the result has no solution."""
+    from gaitbench.methods.registry import warm_arrays as of
+
+    return of(result)
 
 
 def _digest(arrays: Warm) -> str:
@@ -156,54 +143,29 @@ def load(directory: Path, cell: Cell, key: SweepKey, method: str) -> tuple[Warm 
 
 
 def _shape_problem(arrays: Warm, method: str) -> str:
-    """What is wrong with the arrays' names, types or shapes ('' when nothing)."""
-    need = ["t", "x", "Q"] + (["w", "lam_x", "lam_g"] if "w" in arrays else []) \
-        + (["costate_t", "costate_w"] if "costate_t" in arrays else [])
-    for name in need:
+    """What is wrong with the arrays' types or the solution's shapes ('' when nothing; the
+    method's own arrays are checked when they are rebuilt, ``warm_result``)."""
+    for name in ("t", "x", "Q"):
         if name not in arrays:
             return f"no {name}"
-        if arrays[name].dtype != np.float64:
-            return f"{name} is {arrays[name].dtype}, not float64"
+    for name, a in arrays.items():
+        if a.dtype != np.float64:
+            return f"{name} is {a.dtype}, not float64"
     t, x, Q = arrays["t"], arrays["x"], arrays["Q"]
     if t.ndim != 1 or t.size < 2 or x.ndim != 2 or Q.ndim != 2 \
             or x.shape[0] != t.size or Q.shape[0] != t.size:
         return "t, x and Q do not have one row per node"
-    if "w" in arrays and not (arrays["w"].ndim == arrays["lam_x"].ndim == 1
-                              and arrays["w"].size == arrays["lam_x"].size):
-        return "w and lam_x differ in size"
-    if "costate_t" in arrays:
-        ct, cw = arrays["costate_t"], arrays["costate_w"]
-        if ct.ndim != 1 or cw.ndim != 2 or cw.shape[0] != ct.size:
-            return "costate_t and costate_w do not have one row per time"
     return ""
 
 
 def warm_result(arrays: Warm, problem: Problem, method: str, options) -> SolveResult:
-    """The result a warm start reads, rebuilt from a cell's stored data: ``problem`` is the
-    cell's, ``options`` the label's (they give back the collocation NLP's key and scheme).
+    """The result a warm start reads, rebuilt from a cell's stored data
+    (``methods.warm_result``): ``problem`` is the cell's, ``options`` the label's (they give
+    back, e.g., the collocation NLP's key and scheme).
 
     Raises:
-        ValueError: the arrays do not fit the NLP of ``problem`` and ``options``.
+        ValueError: the arrays do not fit the method's NLP of ``problem`` and ``options``.
     """
-    t, x, Q = arrays["t"], arrays["x"], arrays["Q"]
-    if "w" in arrays:
-        from gaitbench.methods.collocation import transcription
-        from gaitbench.methods.collocation.interpolant import SchemeInterpolant
+    from gaitbench.methods.registry import warm_result as rebuilt
 
-        tr, _ = transcription(problem, options)  # built (and cached) when the cell was solved
-        L = tr.layout
-        w, lam_x, lam_g = arrays["w"], arrays["lam_x"], arrays["lam_g"]
-        if w.size != L.nv * L.K or lam_x.size != w.size or lam_g.size != tr.lbg.size:
-            raise ValueError(f"its NLP vectors ({w.size}, {lam_x.size}, {lam_g.size}) do not "
-                             f"fit the NLP ({L.nv * L.K}, {L.nv * L.K}, {tr.lbg.size})")
-        torque = SchemeInterpolant(t, Q, tr.table, L.N, tr.key, w, lam_x, lam_g)
-        interpolation = options.scheme
-    else:
-        def torque(s: float) -> np.ndarray:  # read by no warm start: the nodes, joined
-            return np.array([np.interp(s, t, q) for q in Q.T])
-        interpolation = "linear"
-    costate = (Costate(arrays["costate_t"], arrays["costate_w"], method)
-               if "costate_t" in arrays else None)
-    return SolveResult(problem.name, method, True, "kept",
-                       message=f"warm data of a kept cell ({WARM_DIR})",
-                       solution=Solution(t, x, Q, torque, interpolation), costate=costate)
+    return rebuilt(problem, method, options, arrays)

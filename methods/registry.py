@@ -14,9 +14,11 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Any
 
+import numpy as np
+
 from gaitbench.problems.errors import GaitbenchError
 from gaitbench.problems.problem import Problem
-from gaitbench.problems.result import SolveResult
+from gaitbench.problems.result import Solution, SolveResult
 
 from .interrupts import honour_stop, interrupts_kept, sigterm_at_once
 
@@ -42,6 +44,13 @@ class MethodSpec:
     """run(problem, options, guess) -> SolveResult without evaluation."""
     description: str = ""
     """One line for ``gaitbench --help`` and reports."""
+    warm_pack: Callable[[SolveResult], dict[str, np.ndarray]] | None = None
+    """The arrays beyond the solution's t, x, Q that this method's warm start reads of a
+    result (``warm_arrays``); None: nothing beyond them."""
+    warm_unpack: Callable[[Problem, Any, dict[str, np.ndarray]], SolveResult] | None = None
+    """(problem, options, arrays) -> the result ``warm_result`` rebuilds from what
+    ``warm_pack`` gave (raises ValueError for arrays that do not fit); None: the solution
+    alone, its torques joined by straight lines."""
 
 
 _REGISTRY: dict[str, MethodSpec] = {}
@@ -147,6 +156,46 @@ def solve(
             )
     honour_stop()
     return result
+
+
+def warm_arrays(result: SolveResult) -> dict[str, np.ndarray] | None:
+    """What a warm start of ``result.method`` reads of ``result``, as named float arrays
+    that can be stored without pickling: the solution's ``t`` (K,), ``x`` (K, 2n) and
+    ``Q`` (K, n), and the method's own (``MethodSpec.warm_pack``: IPOPT's primal and dual
+    vectors for collocation, the costate for PMP). None when there is no solution."""
+    sol = result.solution
+    if sol is None:
+        return None
+    out = {"t": np.asarray(sol.t, dtype=float), "x": np.asarray(sol.x, dtype=float),
+           "Q": np.asarray(sol.Q, dtype=float)}
+    spec = get(result.method)
+    if spec.warm_pack is not None:
+        out.update({k: np.asarray(v, dtype=float) for k, v in spec.warm_pack(result).items()})
+    return out
+
+
+def warm_result(problem: Problem, method: str, options: Any,
+                arrays: dict[str, np.ndarray]) -> SolveResult:
+    """The result a warm start of ``method`` on ``problem`` with ``options`` reads, rebuilt
+    from ``warm_arrays`` of an earlier result: started from, it gives the same solve.
+
+    Raises:
+        ValueError: the arrays do not fit (a shape, or the method's NLP).
+    """
+    t, x, Q = (np.asarray(arrays[k], dtype=float) for k in ("t", "x", "Q"))
+    n = problem.n
+    if x.shape != (t.size, 2 * n) or Q.shape != (t.size, n):
+        raise ValueError(f"x {x.shape} and Q {Q.shape} do not fit {t.size} nodes of a "
+                         f"{n}-joint problem")
+    spec = get(method)
+    if spec.warm_unpack is not None:
+        return spec.warm_unpack(problem, options, arrays)
+
+    def torque(s: float) -> np.ndarray:
+        return np.array([np.interp(s, t, q) for q in Q.T])
+
+    return SolveResult(problem.name, method, True, "warm data",
+                       solution=Solution(t, x, Q, torque, "linear"))
 
 
 def _plain(options: Any) -> dict[str, Any]:

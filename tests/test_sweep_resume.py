@@ -6,6 +6,8 @@ end in other iterations, and may end on other optima."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import pandas as pd
 import pytest
 
@@ -54,8 +56,7 @@ def test_a_resumed_sweep_gives_the_uninterrupted_sweeps_table(uninterrupted, mon
             raise KeyboardInterrupt
         return spec.run(problem, options, guess)
 
-    monkeypatch.setitem(registry._REGISTRY, "collocation",
-                        registry.MethodSpec("collocation", spec.options, interrupting))
+    monkeypatch.setitem(registry._REGISTRY, "collocation", replace(spec, run=interrupting))
     out = tmp_path / "s"
     assert _sweep(out) == 130
     assert len(list((out / "sweep.warm").glob("*.npz"))) == after

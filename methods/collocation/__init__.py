@@ -6,6 +6,7 @@ constraints as hard constraints) and 'paper' (the PMP method's penalised problem
 
 from gaitbench.methods.registry import MethodSpec, register
 
+from . import warm
 from .continuation import continuation, mesh_walk, obstacle_height_walk, step_length_walk
 from .method import clear_cache, run, transcription
 from .options import CollocationOptions, CollocationOptionsError
@@ -16,6 +17,8 @@ register(
         CollocationOptions,
         run,
         "direct collocation (trapezoidal / Hermite-Simpson / LGR) with IPOPT",
+        warm_pack=warm.pack,
+        warm_unpack=warm.unpack,
     )
 )
 

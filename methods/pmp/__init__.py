@@ -2,10 +2,12 @@
 
 from gaitbench.methods.registry import MethodSpec, register
 
+from . import warm
 from .options import PMPOptions
 from .solver import run
 
 register(MethodSpec("pmp", PMPOptions, run,
-                    "Pontryagin maximum principle, transition-matrix (multiple) shooting"))
+                    "Pontryagin maximum principle, transition-matrix (multiple) shooting",
+                    warm_pack=warm.pack, warm_unpack=warm.unpack))
 
 __all__ = ["PMPOptions", "run"]
