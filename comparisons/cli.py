@@ -266,7 +266,7 @@ def _add_sweep(sub) -> None:
 
 
 def _cmd_sweep(args) -> int:
-    from .sweep import sweep_command
+    from .sweep_command import sweep_command
 
     return sweep_command(args, sys.stdout)
 

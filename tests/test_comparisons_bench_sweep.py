@@ -168,7 +168,7 @@ def test_bench_defaults_to_the_issues_mesh_sizes():
 
 
 def test_a_column_of_failed_cells_stays_on_the_energy_map():
-    from gaitbench.comparisons.sweep import _map
+    from gaitbench.comparisons.sweep_command import _map
 
     df = pd.DataFrame({"step_length": [0.4, 0.4, 0.5, 0.5], "duration": [0.3, 0.35, 0.3, 0.35],
                        "energy_J": [1.0, 2.0, np.nan, np.nan]})
@@ -189,7 +189,7 @@ def test_bench_and_sweep_tables_name_the_commit_they_started_at(stand_in, monkey
                                                                  tmp_path, capsys):
     """A commit made while a sweep or benchmark runs is not the code it ran: the stamp in
     the table is the one taken before the first solve."""
-    from gaitbench.comparisons import environment, sweep
+    from gaitbench.comparisons import environment, sweep_command
 
     solves = []
     stamps = iter(["started", "later", "later", "later"])
@@ -199,7 +199,7 @@ def test_bench_and_sweep_tables_name_the_commit_they_started_at(stand_in, monkey
                 "commit": f"{next(stamps)} after {len(solves)} solves"}
 
     monkeypatch.setattr(environment, "stamp", fake_stamp)
-    monkeypatch.setattr(sweep, "stamp", fake_stamp)
+    monkeypatch.setattr(sweep_command, "stamp", fake_stamp)
 
     def counting(problem, options, guess):
         solves.append(problem.name)
