@@ -20,8 +20,8 @@ from dataclasses import replace
 from pathlib import Path
 
 import pytest
+from logcopy import copy_log
 from mcap.reader import make_reader
-from mcap.writer import CompressionType, Writer
 from test_logs import guess_result
 
 from gaitbench.logs import LogError, check, read, write_log
@@ -254,31 +254,11 @@ def test_a_statistics_channel_count_that_disagrees_with_the_file(log, tmp_path):
           f"the statistics record counts {n - 1} messages of {STATE} where the file holds {n}")
 
 
-def _copy_without_data_crc(src: Path, dst: Path) -> Path:
-    """``src`` rewritten by the plain mcap writer with the data section's CRC off, as our
-    writer wrote logs before 2026-12-25."""
-    with open(src, "rb") as f, open(dst, "wb") as out:
-        reader = make_reader(f)
-        summary = reader.get_summary()
-        w = Writer(out, compression=CompressionType.ZSTD, enable_data_crcs=False)
-        w.start(profile=reader.get_header().profile, library="test")
-        sids = {i: w.register_schema(s.name, s.encoding, s.data)
-                for i, s in summary.schemas.items()}
-        cids = {i: w.register_channel(c.topic, c.message_encoding, sids[c.schema_id])
-                for i, c in summary.channels.items()}
-        for _, channel, m in reader.iter_messages(log_time_order=False):
-            w.add_message(cids[channel.id], m.log_time, m.data, m.publish_time, m.sequence)
-        for m in reader.iter_metadata():
-            w.add_metadata(m.name, m.metadata)
-        w.finish()
-    return dst
-
-
 def test_the_data_section_crc_covers_the_metadata_records(log, tmp_path):
     """A letter changed in the run record ("converged" -> "konverged") is caught by the data
     section's CRC, which our writer writes; a log written without it (before 2026-12-25)
     still reads, and there nothing protects the metadata."""
-    old = _copy_without_data_crc(log, tmp_path / "old.mcap")
+    old = copy_log(log, tmp_path / "old.mcap")
     for source, crc in ((log, True), (old, False)):
         check(source)
         data = bytearray(source.read_bytes())

@@ -10,8 +10,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from mcap.reader import make_reader
-from mcap.writer import CompressionType, Writer
+from logcopy import copy_log
 from test_logs import guess_result
 
 from gaitbench.comparisons.cli import main as gaitbench
@@ -274,37 +273,14 @@ def _plain(d):
     return plain(d)
 
 
-def _copy(src, dst, drop_records=(), drop_attachments=False):
-    """A copy of a log written with the plain mcap writer, less some records."""
-    with open(src, "rb") as f, open(dst, "wb") as out:
-        reader = make_reader(f)
-        summary = reader.get_summary()
-        w = Writer(out, compression=CompressionType.ZSTD)
-        w.start(profile=reader.get_header().profile, library="test")
-        sids = {i: w.register_schema(s.name, s.encoding, s.data)
-                for i, s in summary.schemas.items()}
-        cids = {i: w.register_channel(c.topic, c.message_encoding, sids[c.schema_id])
-                for i, c in summary.channels.items()}
-        for _, channel, m in reader.iter_messages(log_time_order=False):
-            w.add_message(cids[channel.id], m.log_time, m.data, m.publish_time, m.sequence)
-        if not drop_attachments:
-            for a in reader.iter_attachments():
-                w.add_attachment(a.create_time, a.log_time, a.name, a.media_type, a.data)
-        for m in reader.iter_metadata():
-            if m.name not in drop_records:
-                w.add_metadata(m.name, m.metadata)
-        w.finish()
-    return dst
-
-
 def test_the_problem_comes_from_the_attachment_without_a_record_and_else_is_refused(
         solved, tmp_path):
     problem, _, path, _ = solved
-    log = read(_copy(path, tmp_path / "norecord.mcap", drop_records=("scenario",)))
+    log = read(copy_log(path, tmp_path / "norecord.mcap", drop_records=("scenario",)))
     rebuilt, origin = problem_of(log)
     assert origin == "the attached table1.toml (no usable record)"
     assert rebuilt.scenario.digest() == problem.scenario.digest()
-    bare = _copy(path, tmp_path / "bare.mcap", drop_records=("scenario",), drop_attachments=True)
+    bare = copy_log(path, tmp_path / "bare.mcap", drop_records=("scenario",), drop_attachments=True)
     code, _, err = inspect(bare)
     assert code == 2
     assert err == (f"gaitbench: error: {bare}: cannot rebuild the problem: the log has no "
