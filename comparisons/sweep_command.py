@@ -155,16 +155,27 @@ def _sweep_in(args, base, key: SweepKey, lengths, durations, out: Path, stream: 
     warm = _kept_warm(warm_dir, key, method, kept, pending(
         base, lengths, durations, args.method, args.obstacle, args.jobs, done), stream)
 
+    unstored: list[Cell] = []
+
     def keep(row: dict, data: Warm | None) -> None:  # each finished cell on disk at once
         nonlocal fresh
         cell = (row["step_length"], row["duration"])
-        if fresh:  # an earlier sweep's warm data go with its partial file
-            sweep_warm.remove(warm_dir)
-        # the entry before the line: a kept converged cell has its warm data
-        if data is not None:
-            sweep_warm.write(warm_dir, cell, key, method, data)
-        else:
-            sweep_warm.discard(warm_dir, cell)
+        # the entry before the line: a kept converged cell has its warm data, unless they
+        # could not be stored (a resume then starts its neighbours elsewhere, and says so)
+        try:
+            if fresh:  # an earlier sweep's warm data go with its partial file
+                sweep_warm.remove(warm_dir)
+            if data is not None:
+                sweep_warm.write(warm_dir, cell, key, method, data)
+            else:
+                sweep_warm.discard(warm_dir, cell)
+        except OSError as exc:  # a full disk, no permission, a file in the directory's place
+            if not unstored:
+                print(f"note: cannot store the warm data of {cell_name(*cell)} in "
+                      f"{warm_dir} ({exc.strerror or exc}); the sweep goes on, its cells' "
+                      "rows are kept, and a resume starts no cell from one whose warm data "
+                      "are missing", file=stream, flush=True)
+            unstored.append(cell)
         line = row_text(row, key, started)
         append(partial, (HEADER if fresh else "") + line, fresh)
         fresh = False

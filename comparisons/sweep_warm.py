@@ -111,6 +111,8 @@ def load(directory: Path, cell: Cell, key: SweepKey, method: str) -> tuple[Warm 
     the entry is missing, damaged, another sweep's or another cell's). Never raises for
     what the file holds."""
     path = directory / entry_name(cell)
+    if directory.exists() and not directory.is_dir():
+        return None, f"{directory} is not a directory"
     if not path.exists():
         return None, f"{path} is missing"
     try:

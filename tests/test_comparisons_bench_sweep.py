@@ -629,6 +629,30 @@ def test_a_kept_cell_whose_warm_data_cannot_be_used_keeps_its_row_and_starts_no_
     assert not (out / "sweep.warm").exists()
 
 
+def test_warm_data_that_cannot_be_stored_leave_the_sweep_going_and_its_rows_kept(
+        stand_in, monkeypatch, tmp_path, capsys):
+    """A file where the warm data's directory should be (or a full disk): the resume says
+    once that it cannot store them, solves every cell, and writes the whole table; the kept
+    cells cannot be warm starts, and say why."""
+    out = tmp_path / "s"
+    _interrupted(monkeypatch, out, 2)
+    warm = out / "sweep.warm"
+    for entry in warm.iterdir():
+        entry.unlink()
+    warm.rmdir()
+    warm.write_text("not a directory")
+    capsys.readouterr()
+    assert _resume_sweep(out, "--resume") == 0
+    text = capsys.readouterr().out
+    assert text.count("note: cannot store the warm data of ") == 1
+    assert f"in {warm} (File exists); the sweep goes on" in text
+    assert f"note: kept cell L0.450_T0.320 cannot be a warm start (its row is kept): {warm} " \
+           "is not a directory" in text
+    df = pd.read_csv(out / "sweep.csv", keep_default_na=False)
+    assert len(df) == 6 and df["success"].all()
+    assert not warm.exists() and not (out / "sweep.partial.csv").exists()
+
+
 def test_another_sweeps_warm_data_go_with_its_files(stand_in, monkeypatch, tmp_path, capsys):
     """A sweep.warm/ beside no partial file is an earlier sweep's output: a new sweep is
     refused without --overwrite, and with it the earlier entries are gone once the first
