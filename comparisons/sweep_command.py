@@ -1,6 +1,7 @@
 """``gaitbench sweep``'s command: its directory, resuming, the kept cells' warm data, the
-table and the maps. The cells themselves (grid, bands, warm starts, rows) are ``sweep``'s:
-only that module's code is in a sweep's key, so a change here leaves a sweep resumable."""
+table and the maps. The cells themselves (grid, bands, warm starts, rows) are ``sweep``'s,
+and the warm data's format ``sweep_warm``'s: only those two modules' code is in a sweep's
+key, so a change here leaves an open sweep resumable."""
 
 from __future__ import annotations
 
@@ -26,7 +27,6 @@ OUTPUTS = ("sweep.csv", "sweep.partial.csv", WARM_DIR, "sweep_energy.png", "swee
            "sweep_success.png", "sweep_success.pdf")
 """The files a sweep writes into its directory (the partial file and the warm data's
 directory while it runs)."""
-
 
 
 def sweep_command(args, stream: TextIO) -> int:
