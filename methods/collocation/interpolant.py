@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .schemes import SchemeTable, lagrange_matrix
+from .schemes import SchemeTable, lagrange_coefficients
 
 
 class SchemeInterpolant:
@@ -23,11 +23,16 @@ class SchemeInterpolant:
         self.table, self.N, self.key = table, N, key
         self.w, self.lam_x, self.lam_g = w, lam_x, lam_g
         self._nodes = table.c[list(table.control_points)]
+        self._coef = lagrange_coefficients(self._nodes).T  # one row per power, highest first
         self._cp = np.array(table.control_points)
         self._h = self.t[-1] / N
 
     def __call__(self, t: float) -> np.ndarray:
         k = int(np.clip(np.floor(t / self._h), 0, self.N - 1))
         s = t / self._h - k
-        ell = lagrange_matrix(self._nodes, s).ravel()
+        # the basis at s by Horner's rule, as numpy's polyval evaluates each polynomial
+        # (the evaluator calls this ~5000 times a run; lagrange_matrix took 30 us a call)
+        ell = np.zeros(len(self._nodes))
+        for row in self._coef:
+            ell = ell * s + row
         return ell @ self.Q[k * self.table.m + self._cp]

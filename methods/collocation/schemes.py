@@ -82,6 +82,18 @@ def _basis_of(nodes: tuple[float, ...]) -> tuple[np.poly1d, ...]:
     return tuple(basis)
 
 
+def lagrange_coefficients(nodes) -> np.ndarray:
+    """(len(nodes), len(nodes)) coefficients of the Lagrange basis on ``nodes``, highest
+    power first, one row per basis polynomial (zeros in front where one is of lower degree):
+    evaluated by Horner's rule, a row gives what ``lagrange_matrix`` gives, bit for bit."""
+    basis = _lagrange_basis(np.asarray(nodes, dtype=float))
+    m = len(basis)
+    out = np.zeros((m, m))
+    for j, b in enumerate(basis):
+        out[j, m - len(b.coeffs):] = b.coeffs
+    return out
+
+
 def lagrange_matrix(nodes, at) -> np.ndarray:
     """(len(at), len(nodes)) values of the Lagrange basis on ``nodes`` at times ``at``."""
     basis = _lagrange_basis(np.asarray(nodes, dtype=float))
