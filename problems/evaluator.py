@@ -312,11 +312,20 @@ def resimulate(problem: Problem, solution: Solution, t_eval: np.ndarray):
     Returns:
         (states at t_eval (len, 2n), final state (2n,), success flag, message).
     """
-    rhs = _batch(problem).rhs
     n = problem.n
+    # the rhs through a CasADi call buffer of this call's own (re-entrant): the same
+    # evaluation, bit for bit, at ~2.5 us a call instead of ~30 us through numpy and DM
+    buffer, trigger = _batch(problem).rhs.buffer()
+    x_in, q_in, dx = np.zeros(2 * n), np.zeros(n), np.zeros(2 * n)
+    for i, a in enumerate((x_in, q_in)):
+        buffer.set_arg(i, memoryview(a))
+    buffer.set_res(0, memoryview(dx))
 
     def f(t, x):
-        return np.array(rhs(x, solution.torque(t))).ravel()
+        x_in[:] = x
+        q_in[:] = np.ravel(solution.torque(t))
+        trigger()
+        return dx.copy()
 
     t_nodes = np.asarray(solution.t, dtype=float)
     x = np.array(problem.x0, dtype=float)
