@@ -381,7 +381,7 @@ def evaluate(problem: Problem, solution: Solution) -> Evaluation:
 
     resim_states, x_end, ok, msg = resimulate(problem, solution, t_fine)
     dyn, heel_vel, final_err = final_errors(problem, x_end, ok)
-    resim_dq = np.array([np.array(problem.model.velocity(x)).ravel() for x in resim_states]) \
+    resim_dq = np.array(problem.model.velocity.map(len(t_fine))(resim_states.T)).T \
         if ok else np.full((len(t_fine), n), np.nan)
     S = problem.model.selection
     fom = merits(problem, fine, Q_fine, t_fine)
