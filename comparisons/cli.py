@@ -127,7 +127,19 @@ def _add_report(sub) -> None:
         epilog="examples:\n  gaitbench report runs/paper\n"
         "  gaitbench report runs/paper --format latex > tables.tex\n"
         "  gaitbench report runs/paper --format csv --output tables/\n"
-        "  gaitbench report runs/scp --reference collocation-hard-trap:N=50\n",
+        "  gaitbench report runs/scp --reference collocation-hard-trap:N=50\n"
+        "  gaitbench report runs/paper --recheck --jobs 2\n"
+        "\n--recheck: instead of the tables, one line per row of DIR/results.csv: the row\n"
+        "against the MCAP log it names ('row = log', or each differing column with both\n"
+        "values; compared exactly, as gaitbench.comparisons.table_recheck derives each\n"
+        "column from the log's run, options, scenario, stats and evaluation records),\n"
+        "and that log rechecked from its own samples as `gaitbench inspect --recheck`\n"
+        "does ('agrees', 'N disagree: ...', or 'nothing to recheck: ...' for a run that\n"
+        "left no motion). Not checked: log (the path the log is found by) and\n"
+        "finished_utc (when the row was made, after the log was written). Exit 0 when\n"
+        "every row is its log's and every log agrees, 1 when a value differs or a log\n"
+        "disagrees, 2 when a row has no readable log (missing, damaged) or there is no\n"
+        "results.csv. About 4 s a log.\n",
     )
     p.add_argument("dir", help="results directory (holds results.csv)")
     p.add_argument("--format", choices=["md", "latex", "csv"], default="md")
@@ -136,12 +148,27 @@ def _add_report(sub) -> None:
                    help="add a table of each method's cost relative to this method's, "
                    "per scenario (the `scp` suite's reference is "
                    "collocation-hard-trap:N=50, the same NLP on the same mesh)")
+    p.add_argument("--recheck", action="store_true",
+                   help="check every row against its log and recheck the log, instead of "
+                   "the tables (see below)")
+    p.add_argument("--jobs", type=int, default=1,
+                   help="with --recheck: local processes rechecking logs (default 1)")
     p.set_defaults(func=_cmd_report)
 
 
 def _cmd_report(args) -> int:
     from .report import report_command
 
+    if args.recheck:
+        from .table_recheck import table_recheck_command
+
+        given = [o for o, v in (("--output", args.output), ("--reference", args.reference),
+                                ("--format", args.format != "md")) if v]
+        if given:
+            raise UsageError(f"--recheck prints its own lines; not with {', '.join(given)}")
+        return table_recheck_command(args.dir, sys.stdout, args.jobs)
+    if args.jobs != 1:
+        raise UsageError("--jobs is for --recheck (the tables take no time to make)")
     return report_command(args.dir, args.format, args.output, sys.stdout, args.reference)
 
 
