@@ -170,6 +170,17 @@ def test_a_missing_or_damaged_log_is_named_with_the_log_error(copy, capsys):
     assert "0 row = log, 0 differ from their log, 2 without a readable log" in summary
 
 
+def test_a_row_that_names_no_log_is_named(copy, capsys):
+    df = read_results(copy)
+    df.loc[df["run_id"] == FAILED, "log"] = ""
+    write_results(copy, df)
+    code, rows, _, _ = recheck(copy, capsys=capsys)
+    assert code == 2
+    assert rows[FAILED] == (f"{FAILED}: no readable log: the row names none (its run: "
+                            "error: RuntimeError: stand-in: no motion)")
+    assert rows[SOLVED] == f"{SOLVED}: row = log; recheck: agrees"
+
+
 def test_a_directory_without_a_readable_table_is_one_error_line(tmp_path, copy, capsys):
     assert main(["report", str(tmp_path / "none"), "--recheck"]) == 2
     assert capsys.readouterr().err.startswith("gaitbench: error: ")
