@@ -201,6 +201,7 @@ def logged_row(log: RunLog, label_text: str) -> tuple[dict[str, Any], set[str]]:
                                    for k in ("energy_J", "mean_speed_kmh",
                                              "single_support_pct")})
     row = make_row(run.get("scenario"), label, result, paper=paper, env=_env(run))
+    row["solver"] = run.get("method")  # make_row's is the label's; the log's is the run's
     if scenario is not None:
         try:
             row["scenario_hash"] = scenario_from_record(scenario, str(log.path)).digest()
