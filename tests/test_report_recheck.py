@@ -13,8 +13,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-from mcap.reader import make_reader
-from mcap.writer import CompressionType, Writer
+from logcopy import copy_log
 
 from gaitbench.comparisons import specs
 from gaitbench.comparisons.cli import main
@@ -121,27 +120,14 @@ def test_a_row_whose_log_was_replaced_by_another_runs_is_named(copy, capsys):
 def _torques_scaled(src: Path, dst: Path, factor: float) -> None:
     """``src`` rewritten to ``dst`` with every logged torque sample times ``factor`` and
     everything else (records, nodes, evaluation) as it was."""
-    with open(src, "rb") as f, open(dst, "wb") as out:
-        reader = make_reader(f)
-        summary = reader.get_summary()
-        w = Writer(out, compression=CompressionType.ZSTD)
-        w.start(profile=reader.get_header().profile, library="test")
-        sids = {i: w.register_schema(s.name, s.encoding, s.data)
-                for i, s in summary.schemas.items()}
-        cids = {i: w.register_channel(c.topic, c.message_encoding, sids[c.schema_id])
-                for i, c in summary.channels.items()}
-        for _, channel, m in reader.iter_messages(log_time_order=False):
-            data = m.data
-            if channel.topic == "/biped/torque":
-                msg = json.loads(data)
-                msg["tau"] = [None if v is None else v * factor for v in msg["tau"]]
-                data = json.dumps(msg).encode()
-            w.add_message(cids[channel.id], m.log_time, data, m.publish_time, m.sequence)
-        for a in reader.iter_attachments():
-            w.add_attachment(a.create_time, a.log_time, a.name, a.media_type, a.data)
-        for m in reader.iter_metadata():
-            w.add_metadata(m.name, m.metadata)
-        w.finish()
+    def scaled(topic: str, data: bytes) -> bytes:
+        if topic != "/biped/torque":
+            return data
+        msg = json.loads(data)
+        msg["tau"] = [None if v is None else v * factor for v in msg["tau"]]
+        return json.dumps(msg).encode()
+
+    copy_log(src, dst, transform=scaled)
 
 
 def test_a_log_whose_evaluation_disagrees_with_its_samples_is_named(copy, capsys):
