@@ -139,7 +139,7 @@ def _add_report(sub) -> None:
         "finished_utc (when the row was made, after the log was written). Exit 0 when\n"
         "every row is its log's and every log agrees, 1 when a value differs or a log\n"
         "disagrees, 2 when a row has no readable log (missing, damaged) or there is no\n"
-        "results.csv. About 4 s a log.\n",
+        "results.csv. About 1.4 s a log on one process.\n",
     )
     p.add_argument("dir", help="results directory (holds results.csv)")
     p.add_argument("--format", choices=["md", "latex", "csv"], default="md")
