@@ -445,11 +445,12 @@ def _series(name: str, unit: str, logged: np.ndarray, recomputed: np.ndarray, t:
 
 
 def _node_checks(problem: Problem, nodes: _Nodes, s: _Samples, logged_mesh: dict[str, Any]
-                 ) -> list[Check]:
-    """The rows that need the method's nodes: the fine grid's angles and rates are the
-    nodes' interpolant (``evaluator.fine_states``; the torques between nodes are the
-    method's own interpolant, which the log does not carry), and each constraint family's
-    violation at the nodes against the logged ``violations_mesh``."""
+                 ) -> tuple[list[Check], dict[str, float]]:
+    """(rows, violations at the nodes per family): the rows that need the method's nodes.
+    The fine grid's angles and rates are the nodes' interpolant (``evaluator.fine_states``;
+    the torques between nodes are the method's own interpolant, which the log does not
+    carry), and each constraint family's violation at the nodes is the logged
+    ``violations_mesh``."""
     n = problem.n
     active = list(problem.model.active)
     X = ev.fine_states(problem, nodes.t, nodes.x, nodes.Q, s.t)
@@ -468,7 +469,7 @@ def _node_checks(problem: Problem, nodes: _Nodes, s: _Samples, logged_mesh: dict
         kind = "force" if fam.startswith("contact") else "violation"
         out.append(Check(f"violations_mesh {fam} ({UNITS[fam]})", lv, mesh[fam],
                          TOLERANCES[kind].of(lv), f"at the {len(nodes.t)} nodes"))
-    return out
+    return out, mesh
 
 
 def _verdict(violations: dict[str, Any], dyn: Any) -> str:
@@ -498,11 +499,8 @@ def recheck(log: RunLog) -> Recheck:
 
     checks: list[Check] = []
     if nodes is not None:
-        checks.extend(_node_checks(problem, nodes, s, logged_mesh))
-        n = problem.n
-        at = ev.sample(problem, nodes.x, nodes.Q)
-        mesh = ev.violation_families(problem, at, nodes.Q,
-                                     ev.end_state_error(problem, nodes.x[:, :n], at["dqa"]))
+        node_checks, mesh = _node_checks(problem, nodes, s, logged_mesh)
+        checks.extend(node_checks)
         mesh_origin = "recomputed from /solver/nodes"
     else:
         mesh, mesh_origin = logged_mesh, "logged"
