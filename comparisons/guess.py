@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gaitbench.problems import Costate, Problem, Solution, SolveResult
+from gaitbench.problems import Costate, Problem, SolveResult, linear_solution
 
 
 def _columns(df, prefix: str, index: list[int]) -> np.ndarray:
@@ -47,9 +47,6 @@ def result_from_log(path: str | Path, problem: Problem) -> SolveResult | None:
     keep = np.concatenate([[True], np.diff(t) > 0])  # a grid must be strictly increasing
     t, x, Q = t[keep], x[keep], Q[keep]
 
-    def interpolant(s: float) -> np.ndarray:
-        return np.array([np.interp(s, t, q) for q in Q.T])
-
     costate = None
     cs = log.topics.get("/biped/costate")
     run = log.run
@@ -61,6 +58,6 @@ def result_from_log(path: str | Path, problem: Problem) -> SolveResult | None:
         scenario=str(run.get("scenario", problem.name)), method=str(run.get("method", "")),
         success=bool(run.get("success")), status=str(run.get("status", "")),
         message=f"read back from {Path(path).name}", options=dict(log.metadata.get("options", {})),
-        solution=Solution(t, x, Q, interpolant, "linear"), costate=costate,
+        solution=linear_solution(t, x, Q), costate=costate,
         stats=dict(log.metadata.get("stats", {})),
     )

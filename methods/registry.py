@@ -18,7 +18,7 @@ import numpy as np
 
 from gaitbench.problems.errors import GaitbenchError
 from gaitbench.problems.problem import Problem
-from gaitbench.problems.result import Solution, SolveResult
+from gaitbench.problems.result import SolveResult, linear_solution
 
 from .interrupts import honour_stop, interrupts_kept, sigterm_at_once
 
@@ -190,12 +190,7 @@ def warm_result(problem: Problem, method: str, options: Any,
     spec = get(method)
     if spec.warm_unpack is not None:
         return spec.warm_unpack(problem, options, arrays)
-
-    def torque(s: float) -> np.ndarray:
-        return np.array([np.interp(s, t, q) for q in Q.T])
-
-    return SolveResult(problem.name, method, True, "warm data",
-                       solution=Solution(t, x, Q, torque, "linear"))
+    return SolveResult(problem.name, method, True, "warm data", solution=linear_solution(t, x, Q))
 
 
 def _plain(options: Any) -> dict[str, Any]:

@@ -5,11 +5,11 @@ Nothing here knows about any solution method.
 
 from .errors import BoundaryError, GaitbenchError, ModelError, ScenarioError
 from .problem import Problem, paper_problem
-from .result import Costate, Evaluation, Solution, SolveResult
+from .result import Costate, Evaluation, Solution, SolveResult, linear_solution
 from .scenario import PAPER_SCENARIOS, Scenario, get_scenario, load_scenario, paper_scenario
 
 __all__ = [
     "BoundaryError", "Costate", "Evaluation", "GaitbenchError", "ModelError", "PAPER_SCENARIOS",
     "Problem", "Scenario", "ScenarioError", "Solution", "SolveResult", "get_scenario",
-    "load_scenario", "paper_problem", "paper_scenario",
+    "linear_solution", "load_scenario", "paper_problem", "paper_scenario",
 ]

@@ -41,6 +41,17 @@ class Solution:
             raise ValueError("Solution.x and Solution.Q need one row per time node")
 
 
+def linear_solution(t, x, Q) -> Solution:
+    """A ``Solution`` of node values alone, its torques joined by straight lines between the
+    nodes (held beyond them): for a motion read back without its method's interpolant."""
+    t, x, Q = (np.asarray(a, dtype=float) for a in (t, x, Q))
+
+    def torque(s: float) -> np.ndarray:
+        return np.array([np.interp(s, t, q) for q in Q.T])
+
+    return Solution(t, x, Q, torque, "linear")
+
+
 @dataclass(frozen=True)
 class Costate:
     """Costates of the maximum principle (paper eq. 37) or their estimates."""

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gaitbench.problems import Problem, Solution, SolveResult
+from gaitbench.problems import Problem, Solution, SolveResult, linear_solution
 
 from .interpolant import SchemeInterpolant
 from .method import transcription
@@ -36,12 +36,9 @@ def unpack(problem: Problem, options: CollocationOptions, arrays: dict[str, np.n
         ValueError: the vectors do not fit the NLP of ``problem`` and ``options``.
     """
     t, x, Q = (np.asarray(arrays[k], dtype=float) for k in ("t", "x", "Q"))
-    if not all(k in arrays for k in VECTORS):  # a primal guess only: the nodes, joined
-        def torque(s: float) -> np.ndarray:
-            return np.array([np.interp(s, t, q) for q in Q.T])
-
+    if not all(k in arrays for k in VECTORS):  # a primal guess only
         return SolveResult(problem.name, "collocation", True, "warm data",
-                           solution=Solution(t, x, Q, torque, "linear"))
+                           solution=linear_solution(t, x, Q))
     tr, _ = transcription(problem, options)
     L = tr.layout
     w, lam_x, lam_g = (np.asarray(arrays[k], dtype=float).ravel() for k in VECTORS)

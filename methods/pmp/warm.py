@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gaitbench.problems import Costate, Problem, Solution, SolveResult
+from gaitbench.problems import Costate, Problem, SolveResult, linear_solution
 
 
 def pack(result: SolveResult) -> dict[str, np.ndarray]:
@@ -19,7 +19,8 @@ def pack(result: SolveResult) -> dict[str, np.ndarray]:
 
 def unpack(problem: Problem, options, arrays: dict[str, np.ndarray]) -> SolveResult:
     """The result ``pack`` came from, as far as a warm start reads it: the solution (its
-    torques joined by straight lines, which no warm start reads) and the costate.
+    torques joined by straight lines, ``linear_solution``; no warm start reads them) and
+    the costate.
 
     Raises:
         ValueError: the costate does not have one row of 2n values per time.
@@ -34,8 +35,5 @@ def unpack(problem: Problem, options, arrays: dict[str, np.ndarray]) -> SolveRes
                              f"at each of {ct.size} times")
         costate = Costate(ct, cw, "pmp")
 
-    def torque(s: float) -> np.ndarray:
-        return np.array([np.interp(s, t, q) for q in Q.T])
-
     return SolveResult(problem.name, "pmp", True, "warm data",
-                       solution=Solution(t, x, Q, torque, "linear"), costate=costate)
+                       solution=linear_solution(t, x, Q), costate=costate)
