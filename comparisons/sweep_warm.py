@@ -138,13 +138,13 @@ def load(directory: Path, cell: Cell, key: SweepKey, method: str) -> tuple[Warm 
         return None, f"{path} was solved by {meta.get('method')!r}, not {method!r}"
     if meta.get("sha256") != _digest(arrays):
         return None, f"{path} is damaged (its arrays do not match their checksum)"
-    why = _shape_problem(arrays, method)
+    why = _shape_problem(arrays)
     if why:
         return None, f"{path} is damaged ({why})"
     return arrays, ""
 
 
-def _shape_problem(arrays: Warm, method: str) -> str:
+def _shape_problem(arrays: Warm) -> str:
     """What is wrong with the arrays' types or the solution's shapes ('' when nothing; the
     method's own arrays are checked when they are rebuilt, ``warm_result``)."""
     for name in ("t", "x", "Q"):
