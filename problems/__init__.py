@@ -3,13 +3,15 @@
 Nothing here knows about any solution method.
 """
 
-from .errors import BoundaryError, GaitbenchError, ModelError, ScenarioError
+from .errors import BoundaryError, GaitbenchError, InterpolantError, ModelError, ScenarioError
+from .interpolant import PiecewiseLagrange, PiecewiseLinear, TorqueRule
 from .problem import Problem, paper_problem
 from .result import Costate, Evaluation, Solution, SolveResult, linear_solution
 from .scenario import PAPER_SCENARIOS, Scenario, get_scenario, load_scenario, paper_scenario
 
 __all__ = [
-    "BoundaryError", "Costate", "Evaluation", "GaitbenchError", "ModelError", "PAPER_SCENARIOS",
-    "Problem", "Scenario", "ScenarioError", "Solution", "SolveResult", "get_scenario",
+    "BoundaryError", "Costate", "Evaluation", "GaitbenchError", "InterpolantError",
+    "ModelError", "PAPER_SCENARIOS", "PiecewiseLagrange", "PiecewiseLinear", "Problem",
+    "Scenario", "ScenarioError", "Solution", "SolveResult", "TorqueRule", "get_scenario",
     "linear_solution", "load_scenario", "paper_problem", "paper_scenario",
 ]

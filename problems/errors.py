@@ -15,3 +15,8 @@ class BoundaryError(ScenarioError):
 
 class ModelError(GaitbenchError, ValueError):
     """The model was asked for something it does not have (unknown joint, bad dimensions)."""
+
+
+class InterpolantError(GaitbenchError, ValueError):
+    """A torque interpolant's description (``interpolant.TorqueRule``, a log's
+    ``interpolant`` record) is malformed or does not fit the solution's nodes."""

@@ -14,6 +14,9 @@ from typing import Any
 
 import numpy as np
 
+from .errors import InterpolantError
+from .interpolant import PiecewiseLagrange, PiecewiseLinear, TorqueRule
+
 
 @dataclass(frozen=True)
 class Solution:
@@ -32,6 +35,10 @@ class Solution:
     """The method's own torque interpolant t -> (n,) (N m): what the evaluator re-simulates."""
     interpolation: str = "linear"
     """Name of that interpolant, for logs ('linear', 'hermite-simpson', 'lgr', 'pmp', ...)."""
+    torque_rule: TorqueRule | None = None
+    """``torque`` described without its method (``interpolant``): ``torque`` is
+    ``torque_rule.bind(t, Q)``, so the nodes and the rule rebuild it (a log records the
+    rule); None when ``torque`` is the method's own closure (PMP's costate law)."""
 
     def __post_init__(self):
         t = np.asarray(self.t, dtype=float)
@@ -39,17 +46,22 @@ class Solution:
             raise ValueError("Solution.t must be a strictly increasing 1-D grid of >= 2 points")
         if self.x.shape[0] != t.size or self.Q.shape[0] != t.size:
             raise ValueError("Solution.x and Solution.Q need one row per time node")
+        rule = self.torque_rule
+        if not (rule is None or isinstance(rule, PiecewiseLagrange | PiecewiseLinear)):
+            raise InterpolantError(f"Solution.torque_rule = {rule!r}: a PiecewiseLagrange, "
+                                   "a PiecewiseLinear or None")
+        if isinstance(rule, PiecewiseLagrange) and max(max(r) for r in rule.index) >= t.size:
+            raise InterpolantError(f"Solution.torque_rule reads node "
+                                   f"{max(max(r) for r in rule.index)}; the solution has "
+                                   f"{t.size}")
 
 
 def linear_solution(t, x, Q) -> Solution:
     """A ``Solution`` of node values alone, its torques joined by straight lines between the
     nodes (held beyond them): for a motion read back without its method's interpolant."""
     t, x, Q = (np.asarray(a, dtype=float) for a in (t, x, Q))
-
-    def torque(s: float) -> np.ndarray:
-        return np.array([np.interp(s, t, q) for q in Q.T])
-
-    return Solution(t, x, Q, torque, "linear")
+    rule = PiecewiseLinear()
+    return Solution(t, x, Q, rule.bind(t, Q), "linear", rule)
 
 
 @dataclass(frozen=True)

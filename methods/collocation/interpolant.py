@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .schemes import SchemeTable, lagrange_coefficients
+from .schemes import SchemeTable
 
 
 class SchemeInterpolant:
@@ -12,9 +12,14 @@ class SchemeInterpolant:
     controls at ``table.control_points`` (linear for trapezoidal, quadratic for
     Hermite-Simpson, degree-1 through the Radau points for LGR).
 
-    Attributes besides the call: ``key`` (the transcription it came from) and ``w``,
-    ``lam_x``, ``lam_g`` (IPOPT's primal and dual solution) used to warm-start a re-solve on
-    the same transcription.
+    The call is ``rule``'s (``SchemeTable.torque_rule``, a
+    ``problems.interpolant.PiecewiseLagrange``), which is what the solution gives as its
+    ``torque_rule`` and a log records: the nodes and that rule rebuild every torque value
+    this call returns, bit for bit.
+
+    Attributes besides the call: ``rule``; ``key`` (the transcription it came from) and
+    ``w``, ``lam_x``, ``lam_g`` (IPOPT's primal and dual solution) used to warm-start a
+    re-solve on the same transcription.
     """
 
     def __init__(self, t, Q, table: SchemeTable, N: int, key, w, lam_x, lam_g):
@@ -22,17 +27,8 @@ class SchemeInterpolant:
         self.Q = np.asarray(Q, dtype=float)
         self.table, self.N, self.key = table, N, key
         self.w, self.lam_x, self.lam_g = w, lam_x, lam_g
-        self._nodes = table.c[list(table.control_points)]
-        self._coef = lagrange_coefficients(self._nodes).T  # one row per power, highest first
-        self._cp = np.array(table.control_points)
-        self._h = self.t[-1] / N
+        self.rule = table.torque_rule(N, float(self.t[-1]))
+        self._torque = self.rule.bind(self.t, self.Q)
 
     def __call__(self, t: float) -> np.ndarray:
-        k = int(np.clip(np.floor(t / self._h), 0, self.N - 1))
-        s = t / self._h - k
-        # the basis at s by Horner's rule, as numpy's polyval evaluates each polynomial
-        # (the evaluator calls this ~5000 times a run; lagrange_matrix took 30 us a call)
-        ell = np.zeros(len(self._nodes))
-        for row in self._coef:
-            ell = ell * s + row
-        return ell @ self.Q[k * self.table.m + self._cp]
+        return self._torque(t)

@@ -367,7 +367,8 @@ def _result(problem, options, tr: Transcription, tau_f, tau, outs: list[IpoptOut
     Q = U * problem.torque_max
     torque = SchemeInterpolant(t, Q, tr.table, tr.layout.N, tr.key, out.w, out.lam_x, out.lam_g)
     solution = Solution(
-        t=t, x=model.unscale_state(Xs.T).T, Q=Q, torque=torque, interpolation=options.scheme
+        t=t, x=model.unscale_state(Xs.T).T, Q=Q, torque=torque, interpolation=options.scheme,
+        torque_rule=torque.rule,
     )
     tw, w = tr.costate(tau_f, out.lam_x, out.lam_g)
     costate = Costate(t=tw * Tb, w=w, source="multipliers")

@@ -17,11 +17,12 @@ maximum-principle costate w (H = w'f - L) at local time ``at``.
 
 from __future__ import annotations
 
-import functools
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
+
+from gaitbench.problems.interpolant import PiecewiseLagrange, lagrange_basis
 
 
 @dataclass(frozen=True)
@@ -57,46 +58,26 @@ class SchemeTable:
             qw[k * m : k * m + m + 1] += self.weights
         return qw
 
+    def torque_rule(self, N: int, span: float) -> PiecewiseLagrange:
+        """The control interpolant of an N-interval mesh of [0, span] as a method-neutral
+        rule: per interval k, the Lagrange polynomial through the controls of its points
+        ``control_points`` (point k m + j of the mesh)."""
+        cp = self.control_points
+        return PiecewiseLagrange(
+            span=float(span), intervals=int(N),
+            local_nodes=tuple(float(c) for c in self.c[list(cp)]),
+            index=tuple(tuple(k * self.m + j for j in cp) for k in range(N)),
+        )
+
     def point_times(self, N: int) -> np.ndarray:
         """(N m + 1,) times of the points of an N-interval mesh, in units of h (0 .. N)."""
         local = np.asarray(self.c[:-1], dtype=float)
         return np.append((np.arange(N)[:, None] + local[None, :]).ravel(), float(N))
 
 
-def _lagrange_basis(nodes: np.ndarray) -> tuple[np.poly1d, ...]:
-    return _basis_of(tuple(float(c) for c in nodes))
-
-
-@functools.lru_cache(maxsize=64)
-def _basis_of(nodes: tuple[float, ...]) -> tuple[np.poly1d, ...]:
-    """The Lagrange polynomials of ``nodes``, built once per node set: building them took
-    ~1.2 ms, and the evaluator calls the scheme interpolant thousands of times per run
-    (table1 paper HS N = 200: 8801 calls, 10.8 of its 11.9 s)."""
-    basis = []
-    for j, cj in enumerate(nodes):
-        p = np.poly1d([1.0])
-        for k, ck in enumerate(nodes):
-            if k != j:
-                p *= np.poly1d([1.0, -ck]) / (cj - ck)
-        basis.append(p)
-    return tuple(basis)
-
-
-def lagrange_coefficients(nodes) -> np.ndarray:
-    """(len(nodes), len(nodes)) coefficients of the Lagrange basis on ``nodes``, highest
-    power first, one row per basis polynomial (zeros in front where one is of lower degree):
-    evaluated by Horner's rule, a row gives what ``lagrange_matrix`` gives, bit for bit."""
-    basis = _lagrange_basis(np.asarray(nodes, dtype=float))
-    m = len(basis)
-    out = np.zeros((m, m))
-    for j, b in enumerate(basis):
-        out[j, m - len(b.coeffs):] = b.coeffs
-    return out
-
-
 def lagrange_matrix(nodes, at) -> np.ndarray:
     """(len(at), len(nodes)) values of the Lagrange basis on ``nodes`` at times ``at``."""
-    basis = _lagrange_basis(np.asarray(nodes, dtype=float))
+    basis = lagrange_basis(nodes)
     return np.array([[b(t) for b in basis] for t in np.atleast_1d(at)])
 
 
@@ -134,9 +115,9 @@ def lgr(degree: int) -> SchemeTable:
     estimates w there (Garg et al. 2010)."""
     r = np.array(ca.collocation_points(degree, "radau"))
     c = np.concatenate([[0.0], r])
-    basis = _lagrange_basis(c)
+    basis = lagrange_basis(c)
     D = np.array([[b.deriv()(ci) for b in basis] for ci in r])
-    w = np.array([np.polyint(b)(1.0) - np.polyint(b)(0.0) for b in _lagrange_basis(r)])
+    w = np.array([np.polyint(b)(1.0) - np.polyint(b)(0.0) for b in lagrange_basis(r)])
     B = np.hstack([np.zeros((degree, 1)), np.eye(degree)])
     return SchemeTable(
         "lgr",

@@ -47,4 +47,4 @@ def unpack(problem: Problem, options: CollocationOptions, arrays: dict[str, np.n
                          f"fit the NLP ({L.nv * L.K}, {L.nv * L.K}, {tr.lbg.size})")
     torque = SchemeInterpolant(t, Q, tr.table, L.N, tr.key, w, lam_x, lam_g)
     return SolveResult(problem.name, "collocation", True, "warm data",
-                       solution=Solution(t, x, Q, torque, options.scheme))
+                       solution=Solution(t, x, Q, torque, options.scheme, torque.rule))

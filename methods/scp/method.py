@@ -8,6 +8,7 @@ from dataclasses import asdict
 
 import numpy as np
 
+from gaitbench.problems.interpolant import PiecewiseLinear
 from gaitbench.problems.problem import Problem
 from gaitbench.problems.result import Solution, SolveResult
 
@@ -54,9 +55,7 @@ def run(problem: Problem, options: SCPOptions, guess: SolveResult | None) -> Sol
     t = np.linspace(0.0, problem.duration, options.N + 1)
     x = problem.model.unscale_state(out.X.T).T
     Q = out.U * problem.torque_max
-
-    def torque(tq: float, t=t, Q=Q) -> np.ndarray:
-        return np.array([np.interp(tq, t, c) for c in Q.T])
+    rule = PiecewiseLinear()  # straight lines between the trapezoidal nodes
 
     stats = dict(out.stats)
     # cvxpy canonicalises on the first solve of a fresh subproblem: counted as setup.
@@ -70,7 +69,7 @@ def run(problem: Problem, options: SCPOptions, guess: SolveResult | None) -> Sol
         status=out.status,
         message=out.message,
         options=asdict(options),
-        solution=Solution(t, x, Q, torque, "linear"),
+        solution=Solution(t, x, Q, rule.bind(t, Q), "linear", rule),
         stats=stats,
         history=out.history,
     )
