@@ -45,7 +45,9 @@ the minute before), and columns that are not in ``results.COLUMNS``.
 
 The log itself is rechecked with ``logs.recheck.recheck``: 'agrees', 'N disagree: names',
 or 'nothing to recheck: why' for a log with no motion or no evaluation (a run that failed
-before it had one; not a disagreement). Exit codes of ``table_recheck_command``: 0 when
+before it had one; not a disagreement). 'agrees' says in brackets what it could not
+recheck: a coarse dynamic consistency, torques between nodes not rebuilt (PMP's closure,
+a log from before the ``interpolant`` record). Exit codes of ``table_recheck_command``: 0 when
 every row is its log's and every log agrees; 1 when a value differs or a log disagrees;
 2 when a row has no readable log (none named, missing or damaged: the ``LogError``
 text) or a log with motion cannot be rechecked.
@@ -278,7 +280,10 @@ def _verdict(log: RunLog) -> tuple[str, bool, bool]:
         return f"{len(bad)} disagree: {names}", True, False
     coarse = [f"{c.quantity.split(' (')[0]} re-checked only to {c.tolerance:.2g} m"
               for c in rc.checks if c.coarse]  # recheck.COARSE_FRACTION: says little
-    return "agrees" + (f" (coarse: {'; '.join(coarse)})" if coarse else ""), False, False
+    notes = [f"coarse: {'; '.join(coarse)}"] if coarse else []
+    if not rc.torques_rebuilt:
+        notes.append("torques between nodes not rebuilt")  # inspect --recheck says why
+    return "agrees" + (f" ({'; '.join(notes)})" if notes else ""), False, False
 
 
 def check_row(directory: str | Path, row: dict[str, Any], columns: tuple[str, ...]

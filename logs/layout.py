@@ -18,7 +18,8 @@ topic                 schema                      fields
 /solver/nodes         gaitbench.SolverNode        t, q (6), p (6; null at a locked joint),
                                                   Q (6, N m; null at a locked joint): the
                                                   method's own nodes, which the fine grid
-                                                  interpolates
+                                                  interpolates (torques: by the
+                                                  ``interpolant`` record)
 /evaluator/resim      gaitbench.Resim             t, q (6), dq (6)
 /biped/scene          foxglove.SceneUpdate        the step drawn in 3D
 /tf                   foxglove.FrameTransforms    world -> link1..link6
@@ -26,7 +27,19 @@ topic                 schema                      fields
 
 Metadata records (MCAP metadata is string -> string; every value here is the JSON text of
 the value, non-finite numbers as null): ``run``, ``scenario`` (every resolved parameter),
-``options``, ``stats``, ``evaluation``. Attachment: the scenario file as it was read.
+``options``, ``stats``, ``evaluation``, and in a log with a solution ``interpolant``: how
+its torques between the /solver/nodes follow from them (``problems.interpolant``), one of
+
+- kind 'piecewise-lagrange' (collocation): span (s), intervals N, local_nodes c_j,
+  index (N rows of node numbers, the i-th /solver/nodes message in time order being node
+  i): with h = span / N, k = min(max(floor(t / h), 0), N - 1) and s = t / h - k,
+  Q(t) = sum_j l_j(s) Q[index[k][j]], l_j the Lagrange basis of the c_j;
+- kind 'linear' (SCP, a solution read back): numpy.interp through the nodes;
+- kind 'method' (PMP): the method's own closure, named by ``interpolation``; not
+  rebuildable from the log;
+
+each with a ``definition`` in words (logs written before 2026-12-25 have no such record).
+Attachment: the scenario file as it was read.
 """
 
 TOPICS: dict[str, str] = {
@@ -45,8 +58,9 @@ TOPICS: dict[str, str] = {
 FOXGLOVE_TOPICS = ("/biped/scene", "/tf")
 """Topics with nested Foxglove messages (not flattened into columns by ``read``)."""
 
-RECORDS = ("run", "scenario", "options", "stats", "evaluation")
-"""Metadata record names, in the order they are written."""
+RECORDS = ("run", "scenario", "options", "stats", "evaluation", "interpolant")
+"""Metadata record names, in the order they are written (``interpolant`` only where the
+result has a solution)."""
 
 RUN_FIELDS = (
     "schema_version", "scenario", "method", "formulation", "scheme", "N", "status", "success",

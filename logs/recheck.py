@@ -20,11 +20,19 @@ What is re-derived, and from what:
 - From the method's own nodes (/solver/nodes: the ``Solution`` the evaluator judged, t,
   x = (qa, p) and Q as the method returned them): the fine grid's angles and rates,
   which must be the nodes' interpolant (``evaluator.fine_states``), and each family's
-  violation at the nodes, against the logged ``violations_mesh``. So the judged motion is
-  tied to the solver's output; the torques between nodes are the method's own
-  interpolant, which the log does not carry, so the logged torque samples are taken as
-  they are. A log written before 2026-12-25 has no nodes: its nodes' violations are the
-  logged ``violations_mesh``, and the table's head says so.
+  violation at the nodes, against the logged ``violations_mesh``. A log written before
+  2026-12-25 has no nodes: its nodes' violations are the logged ``violations_mesh``, and
+  the table's head says so.
+- From the nodes and the ``interpolant`` record (the solution's ``torque_rule``,
+  ``problems.interpolant``: for collocation the scheme's piecewise Lagrange polynomials,
+  for SCP numpy.interp's straight lines): the torque at every fine-grid time, which must
+  be the logged /biped/torque sample, and for a piecewise Lagrange rule the times its
+  polynomials take the node torques, which must be the logged node times. So the judged
+  torques are tied to the solver's output too. Where the record says the torque is the
+  method's own closure (PMP: its costate law, eq. 39, through a spline of the costates
+  and their derivatives, which the log does not hold), or a log has no record (written
+  before 2026-12-25), the torques between nodes are not rebuilt: the logged samples are
+  taken as they are, and the line above the verdict says so.
 - By re-simulation (``evaluator.resimulate``: interval by interval, DOP853 at 1e-10) from
   the scenario's initial state under the logged torques, straight lines between samples:
   the dynamic consistency (final heel's distance to its target), the final heel speed and
@@ -46,6 +54,14 @@ and -hard-trap:N=30 on table1 and the obstacle; the smoke suite's run; 2026-12-2
   the rates, moved the forces by up to 3e-8 N (3.5e-11 of BIP's weight, on
   table5_flexed_knee), E by 2.5e-13 relative and the rates by 3.3e-10 rad/s; 1e-9 is 30x
   that and 1e7 times below a 1 % change.
+- The rebuilt torques: ``INTERPOLANT_REL`` = 1e-12 of the largest logged torque (plus
+  1e-12 N m). The rule is evaluated by the very arithmetic the method's torque used
+  (``rule.bind``) on the logged node torques, so where the log was written every sample
+  comes back bit for bit (difference 0); the margin is for a recheck on another BLAS,
+  whose dot product of the basis with the node torques may round a few units in the last
+  place differently. A torque sample changed by 1e-6 N m is 3000 times over it at 300 N m.
+  The node times: ``ROUNDOFF_REL`` of the swing's duration (the method computes them as
+  its reduced times times T-bar, the rule as (k + c) h).
 - Re-simulated: the evaluator integrated under the method's own torque interpolant
   (Hermite-Simpson's quadratics, LGR's polynomials, PMP's costate law), the recheck under
   straight lines between the 2001 samples, so the two differ by that interpolation error
@@ -89,6 +105,7 @@ import numpy as np
 from gaitbench.problems import GaitbenchError, Problem, Scenario, Solution
 from gaitbench.problems import evaluator as ev
 from gaitbench.problems.biped import BIP, GRAVITY
+from gaitbench.problems.interpolant import PiecewiseLagrange, TorqueRule, rule_from_record
 from gaitbench.problems.scenario import parse_scenario
 
 from .errors import LogError
@@ -129,9 +146,16 @@ TOLERANCES: dict[str, Tolerance] = {
     "speed": Tolerance(ROUNDOFF_REL, 1e-12),
     "angle": Tolerance(ROUNDOFF_REL, 1e-12),
     "rate": Tolerance(ROUNDOFF_REL, 1e-12),
+    "time": Tolerance(ROUNDOFF_REL, 1e-15),
+    "interpolant": Tolerance(1e-12, 1e-12),
 }
 """Tolerance per kind of quantity computed from the samples (module docstring: what was
-measured). The contact families' violations (N) take "force"'s."""
+measured). The contact families' violations (N) take "force"'s; "interpolant" is the
+rebuilt torques' (``INTERPOLANT_REL``), "time" the interpolant's node times'."""
+
+INTERPOLANT_REL = TOLERANCES["interpolant"].rel
+"""Relative tolerance of the torques rebuilt from the nodes and the ``interpolant`` record
+(module docstring)."""
 
 UNITS = {"end_state": "rad, rad/s", "joint_bounds": "rad", "clearance": "m",
          "torque_box": "of Q_max", "contact_A": "N", "contact_B": "N"}
@@ -203,6 +227,11 @@ class Recheck:
     """Scenario, method, status, where the problem came from, the samples."""
     checks: tuple[Check, ...]
     """One per quantity, in the table's order."""
+    torques: str = ""
+    """How the torques between the nodes were checked: rebuilt from the ``interpolant``
+    record, or why they were not (the method's closure, no record, no nodes)."""
+    torques_rebuilt: bool = False
+    """True when the fine grid's torques were rebuilt from the nodes and compared."""
 
     @property
     def disagreements(self) -> tuple[str, ...]:
@@ -472,6 +501,57 @@ def _node_checks(problem: Problem, nodes: _Nodes, s: _Samples, logged_mesh: dict
     return out, mesh
 
 
+def _torque_rule(log: RunLog) -> tuple[TorqueRule | None, str]:
+    """(the solution's torque rule, '') from the ``interpolant`` record, or (None, why it
+    cannot be rebuilt).
+
+    Raises:
+        RecheckError: the record is there but describes no rule (``InterpolantError``).
+    """
+    record = log.metadata.get("interpolant")
+    if not record:
+        return None, ("not rebuilt: the log has no 'interpolant' record (written before "
+                      "2026-12-25); the logged torque samples are taken as they are")
+    try:
+        rule = rule_from_record(record, f"{log.path}: record 'interpolant'")
+    except GaitbenchError as exc:
+        raise RecheckError(str(exc)) from None
+    if rule is None:
+        name = record.get("interpolation") or log.run.get("interpolation")
+        return None, (f"the method's closure, not rebuilt ({name!r}: the log holds its "
+                      "nodes, not the function); the logged torque samples are taken as "
+                      "they are")
+    return rule, ""
+
+
+def _torque_checks(log: RunLog, rule: TorqueRule, problem: Problem, nodes: _Nodes,
+                   s: _Samples) -> list[Check]:
+    """The rows of the torques rebuilt by ``rule`` from the nodes: at the node times (a
+    piecewise Lagrange rule's own mesh) and at every fine-grid sample.
+
+    Raises:
+        RecheckError: the rule does not fit the nodes (it reads a node they lack).
+    """
+    try:
+        torque = rule.bind(nodes.t, nodes.Q)
+    except GaitbenchError as exc:
+        raise RecheckError(f"{log.path}: record 'interpolant' does not fit /solver/nodes: "
+                           f"{exc}") from None
+    out = []
+    if isinstance(rule, PiecewiseLagrange):
+        at = nodes.t[np.array(rule.index)]
+        want = rule.node_times()
+        k, j = np.unravel_index(int(np.argmax(np.abs(at - want))), at.shape)
+        out.append(Check("interpolant node times (s)", float(at[k, j]), float(want[k, j]),
+                         TOLERANCES["time"].of(problem.duration),
+                         f"worst of {at.size} interval nodes: interval {k}, local node "
+                         f"{rule.local_nodes[j]:g}"))
+    rebuilt = np.array([np.asarray(torque(t), dtype=float).ravel() for t in s.t])
+    out.append(_series("tau from the nodes", f"N m, active joints, {rule.kind}", s.Q,
+                       rebuilt, s.t, TOLERANCES["interpolant"]))
+    return out
+
+
 def _verdict(violations: dict[str, Any], dyn: Any) -> str:
     failed = ev.infeasibilities(violations, _num(dyn))
     return "feasible" if not failed else "infeasible: " + ", ".join(n for n, _, _ in failed)
@@ -498,12 +578,21 @@ def recheck(log: RunLog) -> Recheck:
     fom = ev.merits(problem, fine, s.Q, s.t)
 
     checks: list[Check] = []
+    rebuilt = False
     if nodes is not None:
         node_checks, mesh = _node_checks(problem, nodes, s, logged_mesh)
         checks.extend(node_checks)
         mesh_origin = "recomputed from /solver/nodes"
+        rule, torques = _torque_rule(log)
+        if rule is not None:
+            checks.extend(_torque_checks(log, rule, problem, nodes, s))
+            rebuilt = True
+            torques = (f"rebuilt from /solver/nodes by the 'interpolant' record "
+                       f"({_rule_words(rule)}) at all {len(s.t)} samples")
     else:
         mesh, mesh_origin = logged_mesh, "logged"
+        torques = ("not rebuilt: the log has no /solver/nodes; the logged torque samples "
+                   "are taken as they are")
 
     def scalar(key: str, unit: str, value: float, kind: str, note: str = ""):
         lv = _num(logged.get(key))
@@ -575,7 +664,14 @@ def recheck(log: RunLog) -> Recheck:
             + (f"{len(nodes.t)} method nodes" if nodes is not None else
                "no /solver/nodes (logged before they were): the nodes' violations are "
                "the logged ones"))
-    return Recheck(log.path, head, tuple(checks))
+    return Recheck(log.path, head, tuple(checks), torques, rebuilt)
+
+
+def _rule_words(rule: TorqueRule) -> str:
+    if isinstance(rule, PiecewiseLagrange):
+        return (f"{rule.kind}, {rule.intervals} intervals, degree "
+                f"{len(rule.local_nodes) - 1}")
+    return rule.kind
 
 
 def _fmt(v: float | str | None, digits: int = 12) -> str:
@@ -600,6 +696,8 @@ def table(rc: Recheck) -> str:
     for r in rows:
         lines.append("  " + " | ".join(f"{x:<{w}}" for x, w in zip(r, widths, strict=False))
                      + " | " + r[-1])
+    if rc.torques:
+        lines.append(f"  torques between nodes: {rc.torques}")
     bad = rc.disagreements
     lines.append("  recheck: every quantity agrees" if not bad else
                  f"  recheck: {len(bad)} disagree: " + ", ".join(q.split(" (")[0] for q in bad))

@@ -19,7 +19,8 @@ from typing import Any
 import numpy as np
 from mcap.writer import CompressionType, Writer
 
-from gaitbench.problems import Problem, SolveResult
+from gaitbench.problems import Problem, Solution, SolveResult
+from gaitbench.problems.interpolant import rule_record
 
 from .encoding import SCHEMA_VERSION, dumps, encode, schema_text, to_ns
 from .layout import MESSAGE_ENCODING, PROFILE, SCHEMA_ENCODING, TOPICS
@@ -76,15 +77,25 @@ def run_record(problem: Problem, result: SolveResult, motion: Motion | None,
     return run
 
 
+def interpolant_record(solution: Solution) -> dict[str, Any]:
+    """The ``interpolant`` record: how the solution's torques between its nodes
+    (/solver/nodes) follow from them (``problems.interpolant.rule_record`` of its
+    ``torque_rule``; kind 'method' when the torque is the method's own closure)."""
+    return rule_record(solution.torque_rule, solution.interpolation)
+
+
 def _records(problem: Problem, result: SolveResult, motion: Motion | None,
              extra: dict[str, Any] | None) -> dict[str, dict[str, Any]]:
-    return {
+    records = {
         "run": run_record(problem, result, motion, extra),
         "scenario": problem.scenario.to_dict(),
         "options": dict(result.options),
         "stats": dict(result.stats),
         "evaluation": _evaluation_record(result),
     }
+    if result.solution is not None:
+        records["interpolant"] = interpolant_record(result.solution)
+    return records
 
 
 def _rows(a: np.ndarray, k: int) -> list:

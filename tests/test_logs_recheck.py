@@ -71,9 +71,12 @@ def test_a_solved_log_rechecks_with_every_quantity_agreeing(solved):
         assert key in by, key
     # what the log's samples give by the evaluator's own functions is the logged number,
     # bit for bit (the log's JSON floats round-trip exactly)
+    # (the interpolant's node times are (k + c) h against the method's tau T-bar: the same
+    # times by other arithmetic, so equal to round-off only)
     for key, c in by.items():
-        if key not in RESIMULATED and c.tolerance is not None:
+        if key not in (*RESIMULATED, "interpolant node times") and c.tolerance is not None:
             assert c.difference == 0.0, key
+    assert abs(by["interpolant node times"].difference) < 1e-15
     assert by["energy_J"].recomputed == r.evaluation.energy_J
     assert by["feasible"].logged == by["feasible"].recomputed == "feasible"
     # the re-simulation under the samples is not the method's interpolant, but close
@@ -85,7 +88,8 @@ def test_a_solved_log_rechecks_with_every_quantity_agreeing(solved):
     header = out.splitlines()[2]
     assert [x.strip() for x in header.split("|")] == [
         "quantity", "logged", "recomputed", "difference", "tolerance", "agrees"]
-    assert len(out.splitlines()) == 3 + len(rc.checks) + 1
+    assert len(out.splitlines()) == 3 + len(rc.checks) + 2
+    assert out.splitlines()[-2].startswith("  torques between nodes: rebuilt from")
     assert out.rstrip().endswith("recheck: every quantity agrees")
     assert "from the 'scenario' record (the attached table1.toml is the same scenario)" in out
 
@@ -315,3 +319,129 @@ def test_a_dyn_consistency_tolerance_wider_than_a_tenth_of_its_bound_is_called_c
     assert text.rstrip().endswith("recheck: dyn_consistency is re-checked only to 0.024, over "
                                   "0.1 of its 0.001 m bound: the logged samples do not "
                                   "resolve this motion's torques")
+
+
+# -- the torques between nodes, rebuilt from /solver/nodes and the 'interpolant' record
+
+
+@pytest.fixture(scope="module")
+def trapezoidal(tmp_path_factory):
+    """table1 by trapezoidal collocation, N = 20, its log and that log's recheck."""
+    from gaitbench.methods import solve
+    from gaitbench.methods.collocation import CollocationOptions
+
+    problem = Problem(paper_scenario("table1"))
+    r = solve(problem, "collocation", CollocationOptions(scheme="trapezoidal", N=20))
+    assert r.success and r.evaluation is not None
+    path = write_log(tmp_path_factory.mktemp("recheck") / "trap.mcap", problem, r)
+    return problem, r, path, recheck(read(path))
+
+
+@pytest.mark.parametrize("which, degree", [("solved", 2), ("trapezoidal", 1)])
+def test_the_fine_grid_torques_are_rebuilt_from_the_nodes_bit_for_bit(which, degree,
+                                                                      request):
+    """Hermite-Simpson's quadratics and trapezoidal's straight lines, rebuilt from the
+    logged nodes by the logged rule alone, give every logged torque sample exactly."""
+    problem, r, path, rc = request.getfixturevalue(which)
+    record = read(path).metadata["interpolant"]
+    assert record == r.solution.torque_rule.record()
+    assert record["kind"] == "piecewise-lagrange" and record["intervals"] == 20
+    assert len(record["local_nodes"]) == degree + 1
+    by = rows(rc)
+    tau = by["tau from the nodes"]
+    assert tau.difference == 0.0 and tau.agrees
+    assert tau.note == f"all {2001 * problem.n} samples equal"
+    assert 0 < tau.tolerance < 1e-9
+    times = by["interpolant node times"]
+    assert times.agrees and abs(times.difference) < 1e-15
+    assert rc.torques_rebuilt and rc.disagreements == ()
+    assert f"piecewise-lagrange, 20 intervals, degree {degree}" in rc.torques
+    code, out, _ = inspect(path)
+    assert code == 0 and "  torques between nodes: rebuilt from /solver/nodes" in out
+
+
+@pytest.mark.parametrize("which", ["solved", "trapezoidal"])
+def test_a_torque_sample_changed_by_a_micro_newton_metre_is_named(which, request,
+                                                                  tmp_path):
+    """One fine-grid torque sample, between two nodes, changed by 1e-6 N m in a copy of
+    the log: the rebuilt torque names that sample and joint."""
+    problem, r, path, _ = request.getfixturevalue(which)
+    k = 1001  # t = T/2 + T/2000: inside a mesh interval, not on a node, for N = 20
+    t_k = problem.duration * k / 2000
+    assert np.min(np.abs(r.solution.t - t_k)) > 1e-6
+    joint = problem.model.active[1]
+
+    def nudge(topic, data):
+        msg = json.loads(data)
+        if topic == "/biped/torque" and msg["t"] == r.evaluation.fine["t"][k]:
+            msg["tau"][joint] += 1e-6
+            return json.dumps(msg).encode()
+        return data
+
+    bad = copy_log(path, tmp_path / "nudged.mcap", data_crcs=True, transform=nudge)
+    rc = recheck(read(bad))
+    assert "tau from the nodes" in names(rc)
+    tau = rows(rc)["tau from the nodes"]
+    assert tau.difference == pytest.approx(-1e-6, rel=1e-6)
+    assert tau.note == f"worst of {2001 * problem.n} samples: t = {t_k:.6g} s, column 2"
+    code, out, _ = inspect(bad)
+    assert code == 1 and "tau from the nodes" in out.splitlines()[-1]
+
+
+def test_straight_line_torques_are_rebuilt_as_numpy_interp(solved, tmp_path):
+    """A solution joined by straight lines (SCP's, ``linear_solution``'s) logs the
+    'linear' rule, and its torques come back exactly as numpy.interp gives them."""
+    from gaitbench.problems import linear_solution
+
+    problem, r, _, _ = solved
+    sol = linear_solution(r.solution.t, r.solution.x, r.solution.Q)
+    lin = replace(r, solution=sol, evaluation=evaluate(problem, sol))
+    path = write_log(tmp_path / "linear.mcap", problem, lin)
+    assert read(path).metadata["interpolant"]["kind"] == "linear"
+    rc = recheck(read(path))
+    tau = rows(rc)["tau from the nodes"]
+    assert tau.difference == 0.0 and "interpolant node times" not in rows(rc)
+    assert rc.torques_rebuilt and "(linear)" in rc.torques
+
+
+def test_a_methods_closure_is_said_not_to_be_rebuilt(solved, tmp_path):
+    """PMP's torque is its costate law through a spline of the costates (eqs. 37, 39),
+    which the log does not hold: the record says so, and recheck says it did not
+    rebuild the torques rather than pretend."""
+    problem, r, _, _ = solved
+    closure = replace(r, solution=replace(r.solution, torque_rule=None, interpolation="pmp"))
+    path = write_log(tmp_path / "closure.mcap", problem, closure)
+    assert read(path).metadata["interpolant"]["kind"] == "method"
+    rc = recheck(read(path))
+    assert rc.disagreements == () and not rc.torques_rebuilt
+    assert "tau from the nodes" not in rows(rc) and "q from the nodes" in rows(rc)
+    assert rc.torques.startswith("the method's closure, not rebuilt ('pmp'")
+    code, out, _ = inspect(path)
+    assert code == 0
+    assert "  torques between nodes: the method's closure, not rebuilt" in out
+
+
+def test_a_log_without_the_interpolant_record_rechecks_as_before(solved, tmp_path):
+    """Logs written before the record: every other quantity as before, and the output
+    says the torques between nodes were not rebuilt."""
+    _, _, path, _ = solved
+    old = copy_log(path, tmp_path / "old.mcap", data_crcs=True,
+                   drop_records=("interpolant",))
+    rc = recheck(read(old))
+    assert rc.disagreements == () and not rc.torques_rebuilt
+    assert "tau from the nodes" not in rows(rc) and "q from the nodes" in rows(rc)
+    assert "no 'interpolant' record" in rc.torques
+    code, out, _ = inspect(old)
+    assert code == 0 and "  torques between nodes: not rebuilt" in out
+
+
+def test_a_malformed_interpolant_record_cannot_be_rechecked(solved):
+    _, _, path, _ = solved
+    log = read(path)
+    log.metadata["interpolant"] = dict(log.metadata["interpolant"], kind="spline")
+    with pytest.raises(RecheckError, match="record 'interpolant': unknown kind 'spline'"):
+        recheck(log)
+    log.metadata["interpolant"] = dict(log.metadata["interpolant"], kind="piecewise-lagrange",
+                                       index=[[0, 1, 999]] * 20)
+    with pytest.raises(RecheckError, match="does not fit /solver/nodes: .*reads node 999"):
+        recheck(log)

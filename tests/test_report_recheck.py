@@ -144,6 +144,17 @@ def test_a_log_whose_evaluation_disagrees_with_its_samples_is_named(copy, capsys
     assert "0 agree, 1 disagree, 1 nothing to recheck" in summary
 
 
+def test_a_log_from_before_the_interpolant_record_agrees_and_says_what_it_did_not_check(
+        copy, capsys):
+    path = copy / "logs" / f"{SOLVED}.mcap"
+    copy_log(path, copy / "old.mcap", data_crcs=True, drop_records=("interpolant",))
+    shutil.move(copy / "old.mcap", path)
+    code, rows, _, _ = recheck(copy, capsys=capsys)
+    assert code == 0
+    assert rows[SOLVED] == (f"{SOLVED}: row = log; recheck: agrees (torques between nodes "
+                            "not rebuilt)")
+
+
 def test_a_missing_or_damaged_log_is_named_with_the_log_error(copy, capsys):
     (copy / "logs" / f"{SOLVED}.mcap").unlink()
     damaged = copy / "logs" / f"{FAILED}.mcap"
