@@ -136,10 +136,14 @@ def _add_report(sub) -> None:
         "and that log rechecked from its own samples as `gaitbench inspect --recheck`\n"
         "does ('agrees', 'N disagree: ...', or 'nothing to recheck: ...' for a run that\n"
         "left no motion). Not checked: log (the path the log is found by) and\n"
-        "finished_utc (when the row was made, after the log was written). Exit 0 when\n"
-        "every row is its log's and every log agrees, 1 when a value differs or a log\n"
-        "disagrees, 2 when a row has no readable log (missing, damaged) or there is no\n"
-        "results.csv. About 1.4 s a log on one process.\n",
+        "finished_utc (when the row was made, after the log was written). Then\n"
+        "results.parquet, when there is one, against results.csv: the same columns, rows,\n"
+        "dtypes and values (floats bit for bit; an empty string is a missing one, as\n"
+        "the CSV writes both alike). Exit 0 when every row is its log's, every log\n"
+        "agrees and the parquet is the CSV's table, 1 when a value differs, a log\n"
+        "disagrees or the parquet differs, 2 when a row has no readable log (missing,\n"
+        "damaged), the parquet cannot be read or there is no results.csv. About 1.4 s a\n"
+        "log on one process.\n",
     )
     p.add_argument("dir", help="results directory (holds results.csv)")
     p.add_argument("--format", choices=["md", "latex", "csv"], default="md")

@@ -47,10 +47,15 @@ The log itself is rechecked with ``logs.recheck.recheck``: 'agrees', 'N disagree
 or 'nothing to recheck: why' for a log with no motion or no evaluation (a run that failed
 before it had one; not a disagreement). 'agrees' says in brackets what it could not
 recheck: a coarse dynamic consistency, torques between nodes not rebuilt (PMP's closure,
-a log from before the ``interpolant`` record). Exit codes of ``table_recheck_command``: 0 when
-every row is its log's and every log agrees; 1 when a value differs or a log disagrees;
-2 when a row has no readable log (none named, missing or damaged: the ``LogError``
-text) or a log with motion cannot be rechecked.
+a log from before the ``interpolant`` record).
+
+Then DIR/results.parquet, when there is one, must hold the same table as results.csv
+(``parquet_recheck``: columns, rows, dtypes and values, floats bit for bit), on a line of
+its own before the summary. Exit codes of ``table_recheck_command``: 0 when every row is
+its log's, every log agrees and the parquet (if any) is the CSV's table; 1 when a value
+differs, a log disagrees or the parquet differs; 2 when a row has no readable log (none
+named, missing or damaged: the ``LogError`` text), a log with motion cannot be
+rechecked, or the parquet cannot be read.
 """
 
 from __future__ import annotations
@@ -73,6 +78,7 @@ from gaitbench.problems.evaluator import worst_family
 from .environment import _PACKAGES
 from .errors import UsageError
 from .executors import check, stream
+from .parquet_recheck import ParquetCheck, check_parquet
 from .paths import not_its_log, row_log
 from .results import COLUMNS, CSV_NAME, frame, make_row, read_results
 from .specs import MethodLabel, parse_label
@@ -316,8 +322,9 @@ def _header(path: Path) -> list[str]:
         return next(csv.reader(stream_))
 
 
-def summary(checks: list[RowCheck], path: Path, absent: list[str]) -> str:
-    """The last line: counts of rows and of verdicts."""
+def summary(checks: list[RowCheck], path: Path, absent: list[str],
+            parquet: ParquetCheck | None = None) -> str:
+    """The last line: counts of rows and of verdicts, and results.parquet's verdict."""
     nolog = sum(bool(c.log_error) for c in checks)
     differ = sum(bool(c.differences) for c in checks if not c.log_error)
     same = len(checks) - nolog - differ
@@ -331,12 +338,17 @@ def summary(checks: list[RowCheck], path: Path, absent: list[str]) -> str:
             + (f", {failed} cannot be rechecked" if failed else ""))
     if absent:
         text += f"; not in this table, so not checked: {', '.join(absent)}"
+    if parquet is not None and parquet.present:
+        text += "; results.parquet: " + (
+            "cannot be read" if parquet.error else
+            "differs from results.csv" if parquet.differences else "the same table")
     return text
 
 
 def table_recheck_command(directory: str | Path, out: TextIO, jobs: int = 1) -> int:
     """The ``gaitbench report DIR --recheck`` command: one line per row of
-    DIR/results.csv, in the table's order, then a summary line.
+    DIR/results.csv, in the table's order, a line on DIR/results.parquet, then a summary
+    line.
 
     Args:
         directory: the results directory.
@@ -373,5 +385,7 @@ def table_recheck_command(directory: str | Path, out: TextIO, jobs: int = 1) -> 
             print(done[shown].line(), file=out, flush=True)
             shown += 1
     checks = [done[i] for i in range(len(items))]
-    print(summary(checks, path, absent), file=out, flush=True)
-    return max(c.exit_code for c in checks)
+    parquet = check_parquet(directory, df, header)
+    print(parquet.line(), file=out, flush=True)
+    print(summary(checks, path, absent, parquet), file=out, flush=True)
+    return max(parquet.exit_code, *(c.exit_code for c in checks))

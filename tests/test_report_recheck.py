@@ -5,6 +5,7 @@ each test tampers with a copy of it."""
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import math
 import shutil
@@ -27,6 +28,7 @@ pytestmark = pytest.mark.skipif("collocation" not in available(),
 
 SOLVED = "table1__collocation-hard-hs_N_20"
 FAILED = "table1__stand-in-fails"
+PARQUET = "results.parquet"
 
 
 @dataclass(frozen=True)
@@ -70,22 +72,31 @@ def recheck(directory, *extra, capsys):
     return code, rows, (lines[-1] if lines else ""), cap.err
 
 
+HAS_PARQUET = importlib.util.find_spec("pyarrow") is not None
+"""Whether the run writes results.parquet (pyarrow, the 'parquet' and 'test' extras)."""
+
+
 def test_an_untouched_directory_is_its_logs_and_every_log_agrees(runs, capsys):
     code, rows, summary, err = recheck(runs, capsys=capsys)
     assert code == 0 and err == ""
-    assert list(rows) == [SOLVED, FAILED]  # the table's order
+    assert list(rows) == [SOLVED, FAILED, PARQUET]  # the table's order, then the parquet
     assert rows[SOLVED] == f"{SOLVED}: row = log; recheck: agrees"
     assert rows[FAILED].startswith(
         f"{FAILED}: row = log; recheck: nothing to recheck: the log records no motion "
         "(run status 'error': RuntimeError: stand-in: no motion")
     assert summary.endswith("2 row(s): 2 row = log, 0 differ from their log, 0 without a "
-                            "readable log; logs: 1 agree, 0 disagree, 1 nothing to recheck")
+                            "readable log; logs: 1 agree, 0 disagree, 1 nothing to recheck"
+                            + ("; results.parquet: the same table" if HAS_PARQUET else ""))
+    assert rows[PARQUET] == (
+        f"{PARQUET}: the same table as results.csv (2 rows, {len(COLUMNS)} columns; floats "
+        "bit for bit)" if HAS_PARQUET else
+        f"{PARQUET}: none (nothing to compare with results.csv)")
 
 
 def test_two_jobs_print_the_same_lines_in_the_tables_order(runs, capsys):
     one = recheck(runs, capsys=capsys)
     two = recheck(runs, "--jobs", "2", capsys=capsys)
-    assert two == one and list(two[1]) == [SOLVED, FAILED]
+    assert two == one and list(two[1]) == [SOLVED, FAILED, PARQUET]
 
 
 def test_an_energy_changed_by_a_billionth_is_named_with_both_values(copy, capsys):
@@ -248,3 +259,77 @@ def test_every_column_is_checked_or_said_not_to_be(capsys):
         main(["report", "--help"])
     text = " ".join(capsys.readouterr().out.split())
     assert "Not checked: log (the path the log is found by) and finished_utc" in text
+
+
+# -- results.parquet against results.csv
+
+needs_pyarrow = pytest.mark.skipif(not HAS_PARQUET, reason="pyarrow (the 'parquet' extra)")
+
+
+def _parquet(directory):
+    return pd.read_parquet(directory / PARQUET)
+
+
+@needs_pyarrow
+def test_a_parquet_float_one_bit_off_is_named_with_both_values(copy, capsys):
+    import numpy as np
+
+    df = _parquet(copy)
+    i = int(np.flatnonzero(df["run_id"] == SOLVED)[0])
+    energy = float(df.loc[i, "energy_J"])
+    df.loc[i, "energy_J"] = np.nextafter(energy, np.inf)
+    df.to_parquet(copy / PARQUET, index=False)
+    code, rows, summary, _ = recheck(copy, capsys=capsys)
+    assert code == 1
+    assert rows[SOLVED] == f"{SOLVED}: row = log; recheck: agrees"  # the CSV is untouched
+    assert rows[PARQUET] == (
+        f"{PARQUET}: differs from results.csv in 1 way(s): {SOLVED} energy_J: csv "
+        f"{energy!r}, parquet {float(np.nextafter(energy, np.inf))!r}")
+    assert summary.endswith("; results.parquet: differs from results.csv")
+
+
+@needs_pyarrow
+def test_a_parquet_with_a_row_dropped_a_dtype_changed_and_a_text_changed_is_named(
+        copy, capsys):
+    df = _parquet(copy)
+    df = df[df["run_id"] != FAILED].copy()
+    df["N"] = df["N"].astype("float64")  # the values still equal, the type is not the table's
+    df["scheme"] = df["scheme"].str.upper()
+    df.to_parquet(copy / PARQUET, index=False)
+    code, rows, _, _ = recheck(copy, capsys=capsys)
+    assert code == 1
+    line = rows[PARQUET]
+    assert line.startswith(f"{PARQUET}: differs from results.csv in 3 way(s): ")
+    assert "column N: dtype float64 in the parquet, Int64 in the table" in line
+    assert f"rows not in the parquet: {FAILED}" in line
+    assert f"{SOLVED} scheme: csv 'hermite-simpson', parquet 'HERMITE-SIMPSON'" in line
+
+
+@needs_pyarrow
+def test_a_parquet_empty_string_is_the_csvs_empty_cell_and_nan_only_nan(copy):
+    from gaitbench.comparisons.parquet_recheck import check_parquet, same_cell
+    from gaitbench.comparisons.table_recheck import _header
+
+    assert same_cell("message", "", None) and same_cell("message", pd.NA, "")
+    assert same_cell("energy_J", math.nan, math.nan)
+    assert not same_cell("energy_J", math.nan, 0.0) and not same_cell("energy_J", 0.0, -0.0)
+    assert same_cell("N", pd.NA, None) and not same_cell("N", pd.NA, 0)
+    df = _parquet(copy)
+    df["message"] = df["message"].fillna("")
+    df.to_parquet(copy / PARQUET, index=False)
+    csv_table = read_results(copy)
+    check = check_parquet(copy, csv_table, _header(copy / "results.csv"))
+    assert check.present and check.differences == () and check.exit_code == 0
+
+
+def test_a_damaged_parquet_exits_2_and_none_is_said(copy, capsys):
+    (copy / PARQUET).write_bytes(b"PAR1 not really")
+    code, rows, summary, _ = recheck(copy, capsys=capsys)
+    assert code == 2
+    assert rows[PARQUET].startswith(f"{PARQUET}: cannot be read: ")
+    assert summary.endswith("; results.parquet: cannot be read")
+    (copy / PARQUET).unlink()
+    code, rows, summary, _ = recheck(copy, capsys=capsys)
+    assert code == 0 and rows[PARQUET] == f"{PARQUET}: none (nothing to compare with "\
+        "results.csv)"
+    assert "results.parquet" not in summary
