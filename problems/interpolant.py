@@ -73,6 +73,38 @@ def _node_table(t, Q, where: str) -> tuple[np.ndarray, np.ndarray]:
     return t, Q
 
 
+class _LagrangeTorque:
+    """``PiecewiseLagrange.bind``'s function: a class, not a closure, so that a solution
+    holding it pickles (to a worker process and back)."""
+
+    def __init__(self, h: float, last: int, coef: np.ndarray, index: np.ndarray,
+                 Q: np.ndarray):
+        self.h, self.last, self.coef, self.index, self.Q = h, last, coef, index, Q
+        self.m = coef.shape[1]
+
+    def __call__(self, t: float) -> np.ndarray:
+        h = self.h
+        k = int(np.clip(np.floor(t / h), 0, self.last))
+        s = t / h - k
+        # the basis at s by Horner's rule, as numpy's polyval evaluates each polynomial
+        # (coef: one row per power, highest first; the evaluator calls this ~5000 times a
+        # run, and a matrix of poly1d calls took 30 us a call)
+        ell = np.zeros(self.m)
+        for row in self.coef:
+            ell = ell * s + row
+        return ell @ self.Q[self.index[k]]
+
+
+class _LinearTorque:
+    """``PiecewiseLinear.bind``'s function (a class, to pickle)."""
+
+    def __init__(self, t: np.ndarray, columns: list[np.ndarray]):
+        self.t, self.columns = t, columns
+
+    def __call__(self, t: float) -> np.ndarray:
+        return np.array([np.interp(t, self.t, q) for q in self.columns])
+
+
 @dataclass(frozen=True)
 class PiecewiseLagrange:
     """Torques on a uniform mesh of ``intervals`` intervals of [0, ``span``], h = span /
@@ -144,21 +176,8 @@ class PiecewiseLagrange:
         if int(index.max()) >= Q.shape[0]:
             raise InterpolantError(f"PiecewiseLagrange.bind: the rule reads node "
                                    f"{int(index.max())}, the solution has {Q.shape[0]}")
-        coef = lagrange_coefficients(self.local_nodes).T  # one row per power, highest first
-        h, last, m = self.h, self.intervals - 1, len(self.local_nodes)
-
-        def torque(s: float) -> np.ndarray:
-            k = int(np.clip(np.floor(s / h), 0, last))
-            u = s / h - k
-            # the basis at u by Horner's rule, as numpy's polyval evaluates each polynomial
-            # (the evaluator calls this ~5000 times a run; a matrix of poly1d calls took
-            # 30 us a call)
-            ell = np.zeros(m)
-            for row in coef:
-                ell = ell * u + row
-            return ell @ Q[index[k]]
-
-        return torque
+        return _LagrangeTorque(self.h, self.intervals - 1,
+                               lagrange_coefficients(self.local_nodes).T, index, Q)
 
     def record(self) -> dict[str, Any]:
         """The rule as plain JSON values (a log's ``interpolant`` record)."""
@@ -184,12 +203,7 @@ class PiecewiseLinear:
             InterpolantError: the shapes do not fit.
         """
         t, Q = _node_table(t, Q, "PiecewiseLinear.bind")
-        columns = [np.ascontiguousarray(q) for q in Q.T]
-
-        def torque(s: float) -> np.ndarray:
-            return np.array([np.interp(s, t, q) for q in columns])
-
-        return torque
+        return _LinearTorque(t, [np.ascontiguousarray(q) for q in Q.T])
 
     def record(self) -> dict[str, Any]:
         """The rule as plain JSON values (a log's ``interpolant`` record)."""

@@ -121,3 +121,17 @@ def test_a_rule_that_reads_past_the_nodes_is_refused():
                  torque_rule=rule)
     with pytest.raises(InterpolantError, match="reads node 2"):
         rule.bind(t, np.zeros((2, 1)))
+
+
+@pytest.mark.parametrize("scheme", ["hermite-simpson", "linear"])
+def test_a_bound_rule_pickles_with_its_values(scheme):
+    """A solution goes to and from worker processes: its torque must pickle."""
+    import pickle
+
+    table = scheme_table("hermite-simpson")
+    t, Q = _nodes(table, 4)
+    rule = PiecewiseLinear() if scheme == "linear" else table.torque_rule(4, t[-1])
+    f = rule.bind(t, Q)
+    back = pickle.loads(pickle.dumps(f))
+    for s in np.linspace(0.0, t[-1], 41):
+        assert np.array_equal(back(s), f(s))
