@@ -31,8 +31,8 @@ What is re-derived, and from what:
   torques are tied to the solver's output too. Where the record says the torque is the
   method's own closure (PMP: its costate law, eq. 39, through a spline of the costates
   and their derivatives, which the log does not hold), or a log has no record (written
-  before 2026-12-25), the torques between nodes are not rebuilt: the logged samples are
-  taken as they are, and the line above the verdict says so.
+  before it was added, 2026-12-25), the torques between nodes are not rebuilt: the
+  logged samples are taken as they are, and the line above the verdict says so.
 - By re-simulation (``evaluator.resimulate``: interval by interval, DOP853 at 1e-10) from
   the scenario's initial state under the logged torques, straight lines between samples:
   the dynamic consistency (final heel's distance to its target), the final heel speed and
@@ -510,8 +510,9 @@ def _torque_rule(log: RunLog) -> tuple[TorqueRule | None, str]:
     """
     record = log.metadata.get("interpolant")
     if not record:
-        return None, ("not rebuilt: the log has no 'interpolant' record (written before "
-                      "2026-12-25); the logged torque samples are taken as they are")
+        return None, ("not rebuilt: the log has no 'interpolant' record (logs written "
+                      "before it was added, 2026-12-25); the logged torque samples are taken "
+                      "as they are")
     try:
         rule = rule_from_record(record, f"{log.path}: record 'interpolant'")
     except GaitbenchError as exc:
@@ -562,7 +563,8 @@ def recheck(log: RunLog) -> Recheck:
 
     Raises:
         RecheckError: the log cannot be rechecked: no motion or evaluation, no scenario
-            to rebuild the problem from, or motion topics that do not line up.
+            to rebuild the problem from, motion topics that do not line up, or an
+            ``interpolant`` record that describes no rule or does not fit the nodes.
     """
     _require_motion(log)
     problem, origin = problem_of(log)
