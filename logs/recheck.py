@@ -34,11 +34,15 @@ What is re-derived, and from what:
   before it was added, 2026-12-25), the torques between nodes are not rebuilt: the
   logged samples are taken as they are, and the line above the verdict says so.
 - By re-simulation (``evaluator.resimulate``: interval by interval, DOP853 at 1e-10) from
-  the scenario's initial state under the logged torques, straight lines between samples:
-  the dynamic consistency (final heel's distance to its target), the final heel speed and
-  the final state error (``evaluator.final_errors``); the run record's copies of energy_J,
-  cost, max_violation and dyn_consistency, when they differ from the evaluation record's,
-  get rows of their own.
+  the scenario's initial state: the dynamic consistency (final heel's distance to its
+  target), the final heel speed and the final state error (``evaluator.final_errors``).
+  Where the torques were rebuilt (above), under those: the evaluator's own integration,
+  over the same node intervals, of the same function, so the numbers come back bit for
+  bit and the tolerance is ``RESIM_FLOOR`` alone. Otherwise (PMP's closure, a log from
+  before the ``interpolant`` record) under the logged torque samples joined by straight
+  lines, with the measured tolerance below. The run record's copies of energy_J, cost,
+  max_violation and dyn_consistency, when they differ from the evaluation record's, get
+  rows of their own.
 
 Tolerances, and the measurements behind them (40 logs: table1, table2, obstacle,
 table3_heel_up, table4_swing_ankle, table5_flexed_knee x collocation-paper, -hard-trap,
@@ -62,8 +66,14 @@ and -hard-trap:N=30 on table1 and the obstacle; the smoke suite's run; 2026-12-2
   place differently. A torque sample changed by 1e-6 N m is 3000 times over it at 300 N m.
   The node times: ``ROUNDOFF_REL`` of the swing's duration (the method computes them as
   its reduced times times T-bar, the rule as (k + c) h).
-- Re-simulated: the evaluator integrated under the method's own torque interpolant
-  (Hermite-Simpson's quadratics, LGR's polynomials, PMP's costate law), the recheck under
+- Re-simulated under the rebuilt torques: on the HS, trapezoidal, LGR and SCP logs of
+  Table I and the obstacle (N = 20-30, 2026-12-25) every end error came back with
+  difference 0, including LGR N = 20 on Table I, whose final heel speed the straight
+  lines had put 5.5e-6 m/s off against a measured tolerance of 4.6e-6 (a false
+  disagreement: LGR's torques jump at mesh points).
+- Re-simulated under straight lines: the evaluator integrated under the method's own
+  torque interpolant (Hermite-Simpson's quadratics, LGR's polynomials, PMP's costate
+  law), the recheck under
   straight lines between the 2001 samples, so the two differ by that interpolation error
   (integrating the method's own interpolant over the same 2000 intervals reproduces the
   logged dyn_consistency to 1.3e-11 m; 10x denser samples shrink the difference 100x).
@@ -447,6 +457,19 @@ def _resimulated(problem: Problem, s: _Samples):
     return out[0], out[1], True, ""
 
 
+def _resimulated_rebuilt(problem: Problem, nodes: _Nodes, rule: TorqueRule):
+    """The end errors of the re-simulation under the torques ``rule`` rebuilds from the
+    nodes: the evaluator's own integration (``evaluator.resimulate``, interval by interval
+    over the nodes) of the function it integrated.
+
+    Returns:
+        (errors, ok, message).
+    """
+    sol = Solution(nodes.t, nodes.x, nodes.Q, rule.bind(nodes.t, nodes.Q), rule.kind, rule)
+    _, x_end, ok, msg = ev.resimulate(problem, sol, nodes.t[-1:])
+    return ev.final_errors(problem, x_end, ok), ok, msg
+
+
 def _num(v: Any) -> float:
     try:
         return float(v)
@@ -580,7 +603,7 @@ def recheck(log: RunLog) -> Recheck:
     fom = ev.merits(problem, fine, s.Q, s.t)
 
     checks: list[Check] = []
-    rebuilt = False
+    rebuilt, rule = False, None
     if nodes is not None:
         node_checks, mesh = _node_checks(problem, nodes, s, logged_mesh)
         checks.extend(node_checks)
@@ -638,16 +661,25 @@ def recheck(log: RunLog) -> Recheck:
     scalar("mean_speed_kmh", "km/h", fom["mean_speed_kmh"], "speed")
     scalar("single_support_pct", "%, P", fom["single_support_pct"], "speed")
 
-    full, half, ok, msg = _resimulated(problem, s)
-    for key, unit, value, coarse in zip(RESIM_FLOOR, ("m", "m/s", "rad, rad/s"), full, half,
-                                        strict=True):
-        lv = _num(logged.get(key))
-        spread = abs(coarse - value)
-        tol = RESIM_FLOOR[key] + (RESIM_SAFETY * spread if math.isfinite(spread) else 0.0)
-        note = (f"{RESIM_FLOOR[key]:.0e} + {RESIM_SAFETY:g} x {spread:.2g}, the change "
-                "under every 2nd sample" if ok else f"re-simulation failed: {msg}")
-        coarse = key == "dyn_consistency" and tol > COARSE_FRACTION * ev.DYNAMICS_TOL
-        checks.append(Check(f"{key} ({unit})", lv, value, tol, note, coarse))
+    if rebuilt:
+        full, ok, msg = _resimulated_rebuilt(problem, nodes, rule)
+        for key, unit, value in zip(RESIM_FLOOR, ("m", "m/s", "rad, rad/s"), full,
+                                    strict=True):
+            note = ("under the torques rebuilt from the nodes, the evaluator's own "
+                    "integration" if ok else f"re-simulation failed: {msg}")
+            checks.append(Check(f"{key} ({unit})", _num(logged.get(key)), value,
+                                RESIM_FLOOR[key], note))
+    else:
+        full, half, ok, msg = _resimulated(problem, s)
+        for key, unit, value, coarse in zip(RESIM_FLOOR, ("m", "m/s", "rad, rad/s"), full,
+                                            half, strict=True):
+            lv = _num(logged.get(key))
+            spread = abs(coarse - value)
+            tol = RESIM_FLOOR[key] + (RESIM_SAFETY * spread if math.isfinite(spread) else 0.0)
+            note = (f"{RESIM_FLOOR[key]:.0e} + {RESIM_SAFETY:g} x {spread:.2g}, the change "
+                    "under every 2nd sample" if ok else f"re-simulation failed: {msg}")
+            coarse = key == "dyn_consistency" and tol > COARSE_FRACTION * ev.DYNAMICS_TOL
+            checks.append(Check(f"{key} ({unit})", lv, value, tol, note, coarse))
     dyn = full[0]
     checks.append(Check("feasible (evaluator verdict)",
                         _verdict(logged_fams, logged.get("dyn_consistency")),

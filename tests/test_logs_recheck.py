@@ -73,16 +73,17 @@ def test_a_solved_log_rechecks_with_every_quantity_agreeing(solved):
     # bit for bit (the log's JSON floats round-trip exactly)
     # (the interpolant's node times are (k + c) h against the method's tau T-bar: the same
     # times by other arithmetic, so equal to round-off only)
+    # and the re-simulation, under the torques rebuilt from the nodes, is the evaluator's
+    # own integration of the same function
     for key, c in by.items():
-        if key not in (*RESIMULATED, "interpolant node times") and c.tolerance is not None:
+        if key != "interpolant node times" and c.tolerance is not None:
             assert c.difference == 0.0, key
     assert abs(by["interpolant node times"].difference) < 1e-15
     assert by["energy_J"].recomputed == r.evaluation.energy_J
     assert by["feasible"].logged == by["feasible"].recomputed == "feasible"
-    # the re-simulation under the samples is not the method's interpolant, but close
     dyn = by["dyn_consistency"]
-    assert dyn.logged == r.evaluation.dyn_consistency
-    assert 0 < abs(dyn.difference) <= dyn.tolerance < 1e-6
+    assert dyn.logged == r.evaluation.dyn_consistency and dyn.tolerance == 1e-8
+    assert "rebuilt from the nodes" in dyn.note
     code, out, err = inspect(path)
     assert (code, err) == (0, "")
     header = out.splitlines()[2]
@@ -172,8 +173,11 @@ def test_a_motion_with_scaled_torques_disagrees_in_energy_and_contact(solved, tm
     path = write_log(tmp_path / "torque.mcap", problem,
                      replace(r, evaluation=replace(ev, fine=fine)))
     rc = recheck(read(path))
+    # the nodes' torques are not scaled, so the samples are no longer their interpolant
+    # (and the re-simulation, under the rebuilt torques, is not what disagrees)
     assert {"energy_J", "cost", "N_A", "N_B", "F_X", "peak_torque",
-            "dyn_consistency"} <= names(rc)
+            "tau from the nodes"} <= names(rc)
+    assert "dyn_consistency" not in names(rc)
     by = rows(rc)
     # E and the peak torque are linear in the torques; J is quadratic
     assert by["energy_J"].recomputed == pytest.approx(1.01 * ev.energy_J, rel=1e-12)
@@ -416,6 +420,7 @@ def test_a_methods_closure_is_said_not_to_be_rebuilt(solved, tmp_path):
     assert rc.disagreements == () and not rc.torques_rebuilt
     assert "tau from the nodes" not in rows(rc) and "q from the nodes" in rows(rc)
     assert rc.torques.startswith("the method's closure, not rebuilt ('pmp'")
+    assert "every 2nd sample" in rows(rc)["dyn_consistency"].note
     code, out, _ = inspect(path)
     assert code == 0
     assert "  torques between nodes: the method's closure, not rebuilt" in out
@@ -431,6 +436,10 @@ def test_a_log_without_the_interpolant_record_rechecks_as_before(solved, tmp_pat
     assert rc.disagreements == () and not rc.torques_rebuilt
     assert "tau from the nodes" not in rows(rc) and "q from the nodes" in rows(rc)
     assert "no 'interpolant' record" in rc.torques
+    # re-simulated under straight lines between the samples, which are not the method's
+    # quadratics: close, within a tolerance the log measures by every other sample
+    dyn = rows(rc)["dyn_consistency"]
+    assert 0 < abs(dyn.difference) <= dyn.tolerance < 1e-6 and "every 2nd sample" in dyn.note
     code, out, _ = inspect(old)
     assert code == 0 and "  torques between nodes: not rebuilt" in out
 
@@ -445,3 +454,21 @@ def test_a_malformed_interpolant_record_cannot_be_rechecked(solved):
                                        index=[[0, 1, 999]] * 20)
     with pytest.raises(RecheckError, match="does not fit /solver/nodes: .*reads node 999"):
         recheck(log)
+
+
+def test_lgr_torques_that_jump_at_mesh_points_re_simulate_exactly_when_rebuilt(tmp_path):
+    """LGR's polynomials do not meet at mesh points. Straight lines between the samples
+    re-simulated Table I's N = 20 motion with a final heel speed 5.5e-6 m/s off, over the
+    tolerance its own every-other-sample test measured (a false disagreement); the torques
+    rebuilt from the nodes re-simulate it as the evaluator did, bit for bit."""
+    from gaitbench.methods import solve
+    from gaitbench.methods.collocation.options import CollocationOptions
+
+    problem = Problem(paper_scenario("table1"))
+    r = solve(problem, "collocation", CollocationOptions(scheme="lgr", N=20))
+    assert r.success
+    path = write_log(tmp_path / "lgr.mcap", problem, r)
+    rc = recheck(read(path))
+    assert rc.disagreements == () and rc.torques_rebuilt
+    for key in RESIMULATED:
+        assert rows(rc)[key].difference == 0.0, key
