@@ -35,12 +35,22 @@ def _plt():
 
 
 def save(fig, path: Path) -> list[Path]:
-    """Write ``fig`` as path.png and path.pdf; close it."""
-    path.parent.mkdir(parents=True, exist_ok=True)
+    """Write ``fig`` as path.png and path.pdf; close it.
+
+    Raises:
+        UsageError: a file cannot be written (a read-only directory, a full disk, a
+            directory in the file's place), naming it.
+    """
     out = [path.with_suffix(".png"), path.with_suffix(".pdf")]
-    for p in out:
-        fig.savefig(p, dpi=150, bbox_inches="tight")
-    _plt().close(fig)
+    target = path.parent
+    try:
+        target.mkdir(parents=True, exist_ok=True)
+        for target in out:
+            fig.savefig(target, dpi=150, bbox_inches="tight")
+    except OSError as exc:
+        raise UsageError(f"{target}: cannot write ({exc.strerror or exc})") from None
+    finally:
+        _plt().close(fig)
     return out
 
 

@@ -744,6 +744,19 @@ def test_a_directory_that_cannot_be_written_is_a_clear_refusal(tmp_path, capsys)
     assert "cannot write here" in err and "Traceback" not in err
 
 
+def test_plot_into_a_directory_it_cannot_write_names_the_file(fake, tmp_path, capsys):
+    """A figure that could not be saved (read-only directory, full disk) was an OSError
+    traceback, exit 1 (fresh-eyes audit)."""
+    out = tmp_path / "r"
+    assert main(["run", "table1", "--methods", "fake", "--out", str(out)]) == 0
+    figures = tmp_path / "figs"
+    (figures / "table1_stick.png").mkdir(parents=True)  # unwritable, even for root
+    capsys.readouterr()
+    assert main(["plot", str(out), "--out", str(figures)]) == EXIT_USAGE
+    err = capsys.readouterr().err
+    assert f"{figures / 'table1_stick.png'}: cannot write" in err and "Traceback" not in err
+
+
 def test_plot_and_features_leave_out_a_log_copied_over_another_runs(fake, tmp_path, capsys):
     import shutil
 
