@@ -309,7 +309,11 @@ def costate_panels(logs: dict[str, Run]) -> list[tuple[str, str]]:
 def cost_vs_runtime(df: pd.DataFrame):
     """Evaluated cost against the method's runtime, one marker per run: filled when it
     converged to a feasible motion, a cross when converged to an infeasible one, hollow
-    when it failed."""
+    when it failed. None when no run has a runtime and a cost to place (every run failed
+    before its method started): the log axis has nothing to span."""
+    drawn = (df["total_s"] > 0) & np.isfinite(df["total_s"]) & np.isfinite(df["cost"])
+    if not drawn.any():
+        return None
     plt = _plt()
     fig, ax = plt.subplots(figsize=(5, 4))
     for method, g in df.groupby("method", sort=False):
@@ -369,7 +373,11 @@ def plot_command(directory: str, out: str | None, stream: TextIO) -> int:
         for name, fig in figs.items():
             if fig is not None:
                 written += save(fig, target / f"{scenario}_{name}")
-    written += save(cost_vs_runtime(df), target / "cost_vs_runtime")
+    fig = cost_vs_runtime(df)
+    if fig is None:
+        print("cost_vs_runtime: no run has a runtime and a cost, skipped", file=stream)
+    else:
+        written += save(fig, target / "cost_vs_runtime")
     print(f"wrote {len(written)} files to {target}", file=stream)
     note_other_files(target, written, stream, (".png", ".pdf"))
     return 0

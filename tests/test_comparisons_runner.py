@@ -744,6 +744,18 @@ def test_a_directory_that_cannot_be_written_is_a_clear_refusal(tmp_path, capsys)
     assert "cannot write here" in err and "Traceback" not in err
 
 
+def test_plot_of_runs_that_all_failed_before_solving_is_no_traceback(fake, tmp_path, capsys):
+    """Rows with no runtime (the problem could not be built) left the cost-against-runtime
+    figure's log axis empty: a matplotlib ValueError traceback, exit 1 (fresh-eyes audit)."""
+    out = tmp_path / "r"
+    assert main(["run", str(_unreachable(tmp_path)), "--methods", "fake", "--out",
+                 str(out)]) == EXIT_FAILED
+    capsys.readouterr()
+    assert main(["plot", str(out)]) == 0
+    said = capsys.readouterr().out
+    assert "cost_vs_runtime: no run has a runtime and a cost, skipped" in said
+
+
 def test_plot_into_a_directory_it_cannot_write_names_the_file(fake, tmp_path, capsys):
     """A figure that could not be saved (read-only directory, full disk) was an OSError
     traceback, exit 1 (fresh-eyes audit)."""
