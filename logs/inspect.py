@@ -308,8 +308,8 @@ def run_inspect(files: list[str], export_csv: str | None = None, plot: bool = Fa
     Returns:
         0 if every file was read (and, with ``recheck``, every quantity agrees), 1 if a
         recheck disagrees, 2 (bad input, as every ``gaitbench`` command) if a file could
-        not be read or rechecked: each failure is reported and the other files are still
-        summarised.
+        not be read or rechecked, or its export or plot not written: each failure is
+        reported and the other files are still summarised.
     """
     err = err if err is not None else sys.stderr
     if export_csv is not None and Path(export_csv).exists() and not Path(export_csv).is_dir():
@@ -335,11 +335,17 @@ def run_inspect(files: list[str], export_csv: str | None = None, plot: bool = Fa
         print(text, file=out)
         if disagrees:
             status = max(status, 1)
-        if export_csv is not None:
-            print(f"  exported   {_export(log, Path(export_csv))}", file=out)
-        if plot:
-            png = _plot(log)
-            print(f"  plot       {png if png else 'none (no motion recorded)'}", file=out)
+        try:  # a read-only directory, a full disk: that file's problem, the others go on
+            if export_csv is not None:
+                print(f"  exported   {_export(log, Path(export_csv))}", file=out)
+            if plot:
+                png = _plot(log)
+                print(f"  plot       {png if png else 'none (no motion recorded)'}", file=out)
+        except OSError as exc:
+            where = exc.filename or (export_csv if export_csv is not None else name)
+            print(f"gaitbench: error: {where}: cannot write ({exc.strerror or exc})",
+                  file=err)
+            status = 2
     return status
 
 

@@ -73,6 +73,26 @@ def test_export_writes_each_topic_as_csv_and_plot_a_png(logs, tmp_path):
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def test_an_export_or_plot_that_cannot_be_written_is_a_message_not_a_traceback(logs,
+                                                                              tmp_path):
+    """A read-only place for --export csv or --plot ended inspect with an OSError
+    traceback, exit 1, and no summary of the files after it (fresh-eyes audit)."""
+    good, failed = logs
+    folder = tmp_path / "csv"
+    (folder / "good").mkdir(parents=True)
+    (folder / "good" / "biped_state.csv").mkdir()  # unwritable, even for root
+    out, err = io.StringIO(), io.StringIO()
+    assert run_inspect([str(good), str(failed)], export_csv=str(folder), out=out,
+                       err=err) == 2
+    assert f"gaitbench: error: {folder / 'good' / 'biped_state.csv'}: cannot write" in \
+        err.getvalue()
+    assert "failed.mcap" in out.getvalue()  # the next file is still summarised
+    good.with_suffix(".png").mkdir()
+    out, err = io.StringIO(), io.StringIO()
+    assert run_inspect([str(good)], plot=True, out=out, err=err) == 2
+    assert f"{good.with_suffix('.png')}: cannot write" in err.getvalue()
+
+
 def test_add_arguments_gives_the_names_the_gaitbench_command_reads():
     parser = argparse.ArgumentParser()
     add_arguments(parser)
