@@ -453,8 +453,10 @@ def parse_scenario(data: dict[str, Any], source: str = "<dict>") -> Scenario:
     for k, v in raw_bounds.items():
         if k not in {f"q{j}" for j in range(1, 7)}:
             raise ScenarioError(f"{_where(source, 'limits.bounds_deg.' + k)}: unknown joint")
-        sub = _Reader({"min": v[0], "max": v[1]} if isinstance(v, list) and len(v) == 2 else {},
-                      source, f"limits.bounds_deg.{k}.")
+        if not (isinstance(v, list) and len(v) == 2):
+            raise ScenarioError(f"{_where(source, 'limits.bounds_deg.' + k)} must be a list "
+                                f"[min, max] of two numbers (deg), got {v!r}")
+        sub = _Reader({"min": v[0], "max": v[1]}, source, f"limits.bounds_deg.{k}.")
         lo, hi = sub.number("min"), sub.number("max")
         if lo >= hi:
             raise ScenarioError(f"{_where(source, 'limits.bounds_deg.' + k)}: min must be < max")
