@@ -472,9 +472,11 @@ def parse_scenario(data: dict[str, Any], source: str = "<dict>") -> Scenario:
     pts_raw = cl.data.get("points", ["C", "D", "M"])
     cl.used.add("points")
     if (not isinstance(pts_raw, list) or not pts_raw
-            or not all(isinstance(x, str) for x in pts_raw) or not set(pts_raw) <= {"C", "D", "M"}):
+            or not all(isinstance(x, str) for x in pts_raw) or not set(pts_raw) <= {"C", "D", "M"}
+            or len(set(pts_raw)) != len(pts_raw)):
         raise ScenarioError(
-            f"{_where(source, 'clearance.points')} must be a non-empty list from ['C','D','M']"
+            f"{_where(source, 'clearance.points')} must be a non-empty list of distinct points "
+            f"from ['C','D','M'], got {pts_raw!r}"
         )
     obstacle_height = cl.number("obstacle_height_m", 0.0, nonneg=True)
     obstacle_peak = cl.number("obstacle_peak", 0.5, positive=True)

@@ -105,6 +105,7 @@ def test_a_step_no_longer_than_half_the_foot_names_the_field(tmp_path):
         (BASE + "\ncolour = 'red'\n", r"unknown field.*colour"),
         (BASE + "\n[joints]\nq2_initial_deg = 5.0\n", r"joint 2 is locked"),
         ("schema = 1\nname = [", r"not valid TOML"),
+        (BASE + "\n[clearance]\npoints = ['C', 'C']\n", r"clearance\.points.*distinct"),
         (BASE + "\n[limits.bounds_deg]\nq5 = [-120, 20, 3]\n",
          r"'limits\.bounds_deg\.q5' must be a list \[min, max\] of two numbers"),
         (BASE + "\n[limits.bounds_deg]\nq5 = -120\n",
