@@ -152,6 +152,14 @@ class Problem:
                 f"toe-off toe; the step must be longer than half the foot, "
                 f"{f.params.foot.length / 2:g} m"
             )
+        foot = f.params.foot  # no sole point rises above: both legs straight, upright
+        reach = foot.ankle_height + sum(f.params.r) + max(foot.ankle_to_heel, foot.ankle_to_toe)
+        if sc.obstacle_height >= reach:
+            raise BoundaryError(
+                f"{label}: field 'clearance.obstacle_height_m' = {sc.obstacle_height:g} m: "
+                f"no point of the swing sole reaches higher than {reach:.3f} m (both "
+                "legs straight and upright), so the swing foot cannot clear the obstacle"
+            )
         self.obstacle_coeffs = obstacle_coefficients(
             self.obstacle_span, sc.obstacle_peak * self.obstacle_span, sc.obstacle_height
         )

@@ -94,6 +94,16 @@ def test_unreachable_step_is_an_error_naming_the_condition(table1):
         Problem(sc)
 
 
+def test_an_obstacle_no_sole_point_can_rise_over_is_an_error_naming_the_field(table1):
+    """A 2 m obstacle was accepted (scenarios show: exit 0) and every method then spent
+    its full iteration budget failing on it (fresh-eyes audit)."""
+    sc = replace(table1.scenario, obstacle_height=2.0, source="tall.toml")
+    with pytest.raises(BoundaryError, match=r"tall.toml: field 'clearance.obstacle_height_m'"
+                       r" = 2 m: no point of the swing sole reaches higher than 1.88"):
+        Problem(sc)
+    Problem(replace(table1.scenario, obstacle_height=1.0))  # not ruled out by the geometry
+
+
 def test_obstacle_polynomial_of_section_5_1_2():
     """Null value and slope at D' and C', peak h with null slope at the middle: with c = l/2
     the quintic reduces to 16 h s^2 (1 - s)^2, s = (x - d)/l."""
