@@ -136,6 +136,23 @@ def test_residual_only_is_the_residual_of_the_jacobian_evaluation():
                                rtol=1e-12, atol=1e-12)
 
 
+def test_an_unwritable_compile_cache_falls_back_to_the_interpreted_maps(tmp_path,
+                                                                        monkeypatch):
+    """$GAITBENCH_CACHE on a read-only place (or a file there) raised NotADirectoryError
+    out of the PMP setup: the run failed instead of running interpreted with the reason in
+    jit_error, as it does without a compiler (fresh-eyes audit)."""
+    from gaitbench.methods.pmp import PMPOptions
+    from gaitbench.methods.pmp.solver import shooting_problem
+
+    blocked = tmp_path / "cache"
+    blocked.write_text("a file where the cache directory would go")
+    monkeypatch.setenv("GAITBENCH_CACHE", str(blocked))
+    sp = shooting_problem(paper_problem("table1"), PMPOptions(nodes=5, steps=50, jit=True))
+    assert "cannot store" in sp.system.jit_error and str(blocked) in sp.system.jit_error
+    par = parameters(0.05, 10.0, 2.0)
+    assert np.all(np.isfinite(sp.residual_only(np.zeros(sp.size), par)))
+
+
 def test_jit_auto_compiles_only_the_five_dof_systems():
     """jit='auto' compiles the 5-dof systems (Tables IV, V) and interprets the 4-dof ones;
     a value outside True, False, 'auto' is refused by name."""

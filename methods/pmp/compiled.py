@@ -38,7 +38,7 @@ def compiled(fun: ca.Function, extra: dict | None = None) -> ca.Function:
         extra: {'cflags': [...]} to override the gcc flags (default -O1).
 
     Raises:
-        CompileError: no gcc, or compilation failed.
+        CompileError: no gcc, compilation failed, or the cache cannot be written.
     """
     cc = shutil.which("gcc") or shutil.which("cc")
     if cc is None:
@@ -54,11 +54,15 @@ def compiled(fun: ca.Function, extra: dict | None = None) -> ca.Function:
         digest = hashlib.sha256(code + " ".join(flags).encode()).hexdigest()[:16]
         out = cache_dir() / f"{name}_{digest}.so"
         if not out.exists():
-            out.parent.mkdir(parents=True, exist_ok=True)
             part = out.with_suffix(f".{os.getpid()}.tmp")
-            cmd = [cc, *flags, "-shared", "-fPIC", str(cfile), "-o", str(part), "-lm"]
-            proc = subprocess.run(cmd, capture_output=True, text=True)
-            if proc.returncode:
-                raise CompileError(f"compiling {name} failed: {proc.stderr[-2000:]}")
-            part.replace(out)
+            try:  # an unwritable cache (read-only home, a file in its place): interpreted
+                out.parent.mkdir(parents=True, exist_ok=True)
+                cmd = [cc, *flags, "-shared", "-fPIC", str(cfile), "-o", str(part), "-lm"]
+                proc = subprocess.run(cmd, capture_output=True, text=True)
+                if proc.returncode:
+                    raise CompileError(f"compiling {name} failed: {proc.stderr[-2000:]}")
+                part.replace(out)
+            except OSError as exc:
+                raise CompileError(f"cannot store {name} in the cache {out.parent} "
+                                   f"($GAITBENCH_CACHE): {exc.strerror or exc}") from None
     return ca.external(name, str(out))
