@@ -161,7 +161,8 @@ def finished_runs(finished, out: Path, digests: dict[str, str], wanted: set[str]
         if not isinstance(rid, str):
             continue
         why = ""
-        if isinstance(name, str) and name in digests and digest != digests[name]:
+        if (isinstance(name, str) and name in digests
+                and not (isinstance(digest, str) and digest == digests[name])):
             why = ("its scenario has changed since" if isinstance(digest, str) and digest
                    else "it has no scenario digest (an older results table)")
         elif isinstance(label, str) and label in code and not (isinstance(made_by, str)

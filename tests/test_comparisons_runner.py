@@ -744,6 +744,23 @@ def test_a_directory_that_cannot_be_written_is_a_clear_refusal(tmp_path, capsys)
     assert "cannot write here" in err and "Traceback" not in err
 
 
+def test_a_directory_with_a_row_whose_problem_could_not_be_built_can_be_run_again(
+        fake, tmp_path, capsys):
+    """Such a row has no scenario_hash; read back it is pandas' NA, and comparing it with
+    the scenario's digest raised 'boolean value of NA is ambiguous': every later run in
+    the directory ended with a traceback (fresh-eyes audit)."""
+    out = tmp_path / "r"
+    args = ["run", str(_unreachable(tmp_path)), "table1", "--methods", "fake", "--out",
+            str(out)]
+    assert main(args) == EXIT_FAILED
+    capsys.readouterr()
+    CALLS.clear()
+    assert main(args) == EXIT_FAILED
+    said = capsys.readouterr().out
+    assert "too_long__fake: running again: it has no scenario digest" in said
+    assert CALLS == []  # table1's finished run is skipped; too_long's fails in its build
+
+
 def test_plot_of_runs_that_all_failed_before_solving_is_no_traceback(fake, tmp_path, capsys):
     """Rows with no runtime (the problem could not be built) left the cost-against-runtime
     figure's log axis empty: a matplotlib ValueError traceback, exit 1 (fresh-eyes audit)."""
