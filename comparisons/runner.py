@@ -111,6 +111,8 @@ def status_line(done: int, total: int, row: dict[str, Any]) -> str:
     tail = f"  ({row['message']})" if not row.get("success") and row.get("message") else ""
     if row.get("success") and row.get("feasible") is False:
         tail = f"  (converged, infeasible: {row.get('failed_checks')})"
+    if row.get("success") and not row.get("log") and row.get("message"):
+        tail = f"  ({row['message']})"  # the run has no log: say why now, not at --recheck
     return (f"[{done:>{len(str(total))}}/{total}] {row['scenario']:<20} {row['method']:<24} "
             f"{word:<4} {str(row.get('status'))[:24]:<24} E={f('energy_J', '.2f')} J "
             f"viol={f('max_violation', '.1e')} t={f('total_s', '.1f')} s{tail}")

@@ -761,6 +761,19 @@ def test_a_directory_with_a_row_whose_problem_could_not_be_built_can_be_run_agai
     assert CALLS == []  # table1's finished run is skipped; too_long's fails in its build
 
 
+def test_a_run_whose_log_cannot_be_written_says_so_on_its_status_line(fake, tmp_path,
+                                                                      capsys):
+    """The row kept the reason ('log failed: ...') but the status line said only 'ok', so
+    the missing log surfaced first at report --recheck (fresh-eyes audit)."""
+    out = tmp_path / "r"
+    out.mkdir()
+    (out / "logs").write_text("a file where the logs directory goes")
+    assert main(["run", "table1", "--methods", "fake", "--out", str(out)]) == 0
+    line = [s for s in capsys.readouterr().out.splitlines() if "table1" in s][0]
+    assert " ok " in line and "(log failed: FileExistsError" in line
+    assert pd.isna(read_results(out)["log"].iloc[0])
+
+
 def test_plot_of_runs_that_all_failed_before_solving_is_no_traceback(fake, tmp_path, capsys):
     """Rows with no runtime (the problem could not be built) left the cost-against-runtime
     figure's log axis empty: a matplotlib ValueError traceback, exit 1 (fresh-eyes audit)."""
