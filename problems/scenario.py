@@ -453,8 +453,10 @@ def parse_scenario(data: dict[str, Any], source: str = "<dict>") -> Scenario:
     for k, v in raw_bounds.items():
         if k not in {f"q{j}" for j in range(1, 7)}:
             raise ScenarioError(f"{_where(source, 'limits.bounds_deg.' + k)}: unknown joint")
-        sub = _Reader({"min": v[0], "max": v[1]} if isinstance(v, list) and len(v) == 2 else {},
-                      source, f"limits.bounds_deg.{k}.")
+        if not (isinstance(v, list) and len(v) == 2):
+            raise ScenarioError(f"{_where(source, 'limits.bounds_deg.' + k)} must be a list "
+                                f"[min, max] of two numbers (deg), got {v!r}")
+        sub = _Reader({"min": v[0], "max": v[1]}, source, f"limits.bounds_deg.{k}.")
         lo, hi = sub.number("min"), sub.number("max")
         if lo >= hi:
             raise ScenarioError(f"{_where(source, 'limits.bounds_deg.' + k)}: min must be < max")
@@ -470,9 +472,11 @@ def parse_scenario(data: dict[str, Any], source: str = "<dict>") -> Scenario:
     pts_raw = cl.data.get("points", ["C", "D", "M"])
     cl.used.add("points")
     if (not isinstance(pts_raw, list) or not pts_raw
-            or not all(isinstance(x, str) for x in pts_raw) or not set(pts_raw) <= {"C", "D", "M"}):
+            or not all(isinstance(x, str) for x in pts_raw) or not set(pts_raw) <= {"C", "D", "M"}
+            or len(set(pts_raw)) != len(pts_raw)):
         raise ScenarioError(
-            f"{_where(source, 'clearance.points')} must be a non-empty list from ['C','D','M']"
+            f"{_where(source, 'clearance.points')} must be a non-empty list of distinct points "
+            f"from ['C','D','M'], got {pts_raw!r}"
         )
     obstacle_height = cl.number("obstacle_height_m", 0.0, nonneg=True)
     obstacle_peak = cl.number("obstacle_peak", 0.5, positive=True)

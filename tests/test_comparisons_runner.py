@@ -744,6 +744,61 @@ def test_a_directory_that_cannot_be_written_is_a_clear_refusal(tmp_path, capsys)
     assert "cannot write here" in err and "Traceback" not in err
 
 
+def test_a_directory_with_a_row_whose_problem_could_not_be_built_can_be_run_again(
+        fake, tmp_path, capsys):
+    """Such a row has no scenario_hash; read back it is pandas' NA, and comparing it with
+    the scenario's digest raised 'boolean value of NA is ambiguous': every later run in
+    the directory ended with a traceback (fresh-eyes audit)."""
+    out = tmp_path / "r"
+    args = ["run", str(_unreachable(tmp_path)), "table1", "--methods", "fake", "--out",
+            str(out)]
+    assert main(args) == EXIT_FAILED
+    capsys.readouterr()
+    CALLS.clear()
+    assert main(args) == EXIT_FAILED
+    said = capsys.readouterr().out
+    assert "too_long__fake: running again: it has no scenario digest" in said
+    assert CALLS == []  # table1's finished run is skipped; too_long's fails in its build
+
+
+def test_a_run_whose_log_cannot_be_written_says_so_on_its_status_line(fake, tmp_path,
+                                                                      capsys):
+    """The row kept the reason ('log failed: ...') but the status line said only 'ok', so
+    the missing log surfaced first at report --recheck (fresh-eyes audit)."""
+    out = tmp_path / "r"
+    out.mkdir()
+    (out / "logs").write_text("a file where the logs directory goes")
+    assert main(["run", "table1", "--methods", "fake", "--out", str(out)]) == 0
+    line = [s for s in capsys.readouterr().out.splitlines() if "table1" in s][0]
+    assert " ok " in line and "(log failed: FileExistsError" in line
+    assert pd.isna(read_results(out)["log"].iloc[0])
+
+
+def test_plot_of_runs_that_all_failed_before_solving_is_no_traceback(fake, tmp_path, capsys):
+    """Rows with no runtime (the problem could not be built) left the cost-against-runtime
+    figure's log axis empty: a matplotlib ValueError traceback, exit 1 (fresh-eyes audit)."""
+    out = tmp_path / "r"
+    assert main(["run", str(_unreachable(tmp_path)), "--methods", "fake", "--out",
+                 str(out)]) == EXIT_FAILED
+    capsys.readouterr()
+    assert main(["plot", str(out)]) == 0
+    said = capsys.readouterr().out
+    assert "cost_vs_runtime: no run has a runtime and a cost, skipped" in said
+
+
+def test_plot_into_a_directory_it_cannot_write_names_the_file(fake, tmp_path, capsys):
+    """A figure that could not be saved (read-only directory, full disk) was an OSError
+    traceback, exit 1 (fresh-eyes audit)."""
+    out = tmp_path / "r"
+    assert main(["run", "table1", "--methods", "fake", "--out", str(out)]) == 0
+    figures = tmp_path / "figs"
+    (figures / "table1_stick.png").mkdir(parents=True)  # unwritable, even for root
+    capsys.readouterr()
+    assert main(["plot", str(out), "--out", str(figures)]) == EXIT_USAGE
+    err = capsys.readouterr().err
+    assert f"{figures / 'table1_stick.png'}: cannot write" in err and "Traceback" not in err
+
+
 def test_plot_and_features_leave_out_a_log_copied_over_another_runs(fake, tmp_path, capsys):
     import shutil
 
