@@ -92,10 +92,16 @@ def _needed(group: list[MethodLabel], record: tuple[str, ...]) -> set[str]:
     return need
 
 
-def _problem(ref: str):
-    from gaitbench.problems import PAPER_SCENARIOS, Problem, load_scenario, paper_problem
+def _scenario(ref: str):
+    from gaitbench.problems import PAPER_SCENARIOS, load_scenario, paper_scenario
 
-    return paper_problem(ref) if ref in PAPER_SCENARIOS else Problem(load_scenario(ref))
+    return paper_scenario(ref) if ref in PAPER_SCENARIOS else load_scenario(ref)
+
+
+def _problem(ref: str, scenario):
+    from gaitbench.problems import PAPER_SCENARIOS, Problem, paper_problem
+
+    return paper_problem(ref) if ref in PAPER_SCENARIOS else Problem(scenario)
 
 
 def log_file(out: Path, run: str) -> Path:
@@ -151,13 +157,18 @@ def run_job(job: Job) -> list[dict[str, Any]]:
     env = environment()
     lookup = SPECS | {lab.label: lab for lab in job.labels}
     code = {lab.label: label_digest(lab.label, lookup) for lab in job.labels}
+    scenario = None
     try:
-        problem = _problem(job.scenario_ref)
+        scenario = _scenario(job.scenario_ref)
+        problem = _problem(job.scenario_ref, scenario)
     except Exception as exc:
         honour_stop()  # an interrupt lost in the build (as a SystemError) is no failed run
         msg = f"{type(exc).__name__}: {exc}"
+        # a scenario that was read keeps its digest (an unreachable step): the row is
+        # then finished like any failed run until the scenario or the code changes
+        digest = {"scenario_hash": scenario.digest()} if scenario is not None else {}
         return [make_row(job.scenario, lab, status="error", message=msg, env=env)
-                | {"code_digest": code[lab.label]}
+                | {"code_digest": code[lab.label]} | digest
                 for lab in job.labels if lab.label in job.record]
     paper, digest = problem.scenario.paper, problem.scenario.digest()
     results: dict[str, Any] = {}

@@ -166,7 +166,8 @@ def finished_runs(finished, out: Path, digests: dict[str, str], wanted: set[str]
         if (isinstance(name, str) and name in digests
                 and not (isinstance(digest, str) and digest == digests[name])):
             why = ("its scenario has changed since" if isinstance(digest, str) and digest
-                   else "it has no scenario digest (an older results table)")
+                   else "it has no scenario digest (an older results table, or its "
+                   "scenario could not be read)")
         elif isinstance(label, str) and label in code and not (isinstance(made_by, str)
                                                                 and made_by == code[label]):
             at = f" (it was run at commit {commit})" if isinstance(commit, str) and commit \

@@ -23,7 +23,7 @@ from gaitbench.comparisons.results import COLUMNS, read_results
 from gaitbench.comparisons.suites import SUITES, select
 from gaitbench.logs import read
 from gaitbench.methods import registry
-from gaitbench.problems import Solution, SolveResult, get_scenario, paper_problem
+from gaitbench.problems import Solution, SolveResult, get_scenario, load_scenario, paper_problem
 
 CALLS: list[tuple[str, str, str | None]] = []
 """(scenario, method, scenario of the guess) per call of a fake method in this process."""
@@ -746,18 +746,29 @@ def test_a_directory_that_cannot_be_written_is_a_clear_refusal(tmp_path, capsys)
 
 def test_a_directory_with_a_row_whose_problem_could_not_be_built_can_be_run_again(
         fake, tmp_path, capsys):
-    """Such a row has no scenario_hash; read back it is pandas' NA, and comparing it with
-    the scenario's digest raised 'boolean value of NA is ambiguous': every later run in
-    the directory ended with a traceback (fresh-eyes audit)."""
+    """A row whose problem could not be built (an unreachable step) once had no
+    scenario_hash; read back it is pandas' NA, and comparing it with the scenario's digest
+    raised 'boolean value of NA is ambiguous': every later run in the directory ended with
+    a traceback (fresh-eyes audit). The row now keeps the scenario's digest, so it is a
+    finished failed run like any other: skipped until the scenario changes or
+    --retry-failed asks for it."""
     out = tmp_path / "r"
-    args = ["run", str(_unreachable(tmp_path)), "table1", "--methods", "fake", "--out",
-            str(out)]
+    path = _unreachable(tmp_path)
+    args = ["run", str(path), "table1", "--methods", "fake", "--out", str(out)]
     assert main(args) == EXIT_FAILED
+    row = read_results(out).set_index("scenario").loc["too_long"]
+    assert row["scenario_hash"] == load_scenario(path).digest()
+    assert "BoundaryError" in row["message"]
     capsys.readouterr()
     CALLS.clear()
+    assert main(args) == EXIT_FAILED  # the selection still holds a failed run
+    assert "0 to run, 2 already finished" in capsys.readouterr().out
+    assert main([*args, "--retry-failed"]) == EXIT_FAILED
+    assert "1 to run, 1 already finished" in capsys.readouterr().out
+    path.write_text(path.read_text().replace("length_m = 2.0", "length_m = 2.1"))
     assert main(args) == EXIT_FAILED
-    said = capsys.readouterr().out
-    assert "too_long__fake: running again: it has no scenario digest" in said
+    assert "too_long__fake: running again: its scenario has changed since" in \
+        capsys.readouterr().out
     assert CALLS == []  # table1's finished run is skipped; too_long's fails in its build
 
 
