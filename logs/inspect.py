@@ -319,6 +319,17 @@ def run_inspect(files: list[str], export_csv: str | None = None, plot: bool = Fa
         print(f"gaitbench: error: --export csv {export_csv}: exists and is not a directory",
               file=err)
         return 2
+    if export_csv is not None:  # one folder per log name: a second would overwrite the first
+        by_stem: dict[str, list[str]] = {}
+        for name in files:
+            by_stem.setdefault(Path(name).stem, []).append(name)
+        clash = [names for names in by_stem.values() if len(names) > 1]
+        if clash:
+            print(f"gaitbench: error: --export csv {export_csv}: "
+                  + "; ".join(" and ".join(names) for names in clash)
+                  + " would be exported to the same folder (one per log name); export "
+                  "them into different directories. Nothing was written.", file=err)
+            return 2
     status = 0
     for i, name in enumerate(files):
         try:

@@ -408,7 +408,12 @@ def parse_scenario(data: dict[str, Any], source: str = "<dict>") -> Scenario:
             f"got {active_raw!r}"
         )
     active = tuple(sorted(j - 1 for j in active_raw))
-    alpha = math.radians(jt.number("alpha_deg", DEFAULT_ALPHA_DEG))
+    alpha_deg = jt.number("alpha_deg", DEFAULT_ALPHA_DEG)
+    if not 0.0 < alpha_deg < 180.0:  # eq. (19): the trunk's angle to the ground, near 90
+        raise ScenarioError(f"{_where(source, 'joints.alpha_deg')} = {alpha_deg:g}: the "
+                            "trunk's angle to the ground (eq. 19) must lie strictly between "
+                            "0 and 180 deg, the trunk above the hip")
+    alpha = math.radians(alpha_deg)
     beta = jt.number("beta_deg", DEFAULT_BETA_DEG)
 
     def pair(prefix: str, default: float, deg: bool) -> tuple[float, float]:

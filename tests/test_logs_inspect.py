@@ -93,6 +93,21 @@ def test_an_export_or_plot_that_cannot_be_written_is_a_message_not_a_traceback(l
     assert f"{good.with_suffix('.png')}: cannot write" in err.getvalue()
 
 
+def test_two_logs_of_one_name_are_not_exported_into_one_folder(logs, tmp_path):
+    """Both went to DIR/<log name>/, the second over the first, and exit 0 (fresh-eyes
+    audit): now refused before anything is written."""
+    good, _ = logs
+    twin = tmp_path / "elsewhere" / good.name
+    twin.parent.mkdir()
+    twin.write_bytes(good.read_bytes())
+    folder = tmp_path / "csv"
+    out, err = io.StringIO(), io.StringIO()
+    assert run_inspect([str(good), str(twin)], export_csv=str(folder), out=out,
+                       err=err) == 2
+    assert f"{good} and {twin} would be exported to the same folder" in err.getvalue()
+    assert not folder.exists() and out.getvalue() == ""
+
+
 def test_add_arguments_gives_the_names_the_gaitbench_command_reads():
     parser = argparse.ArgumentParser()
     add_arguments(parser)

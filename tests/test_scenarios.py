@@ -110,6 +110,8 @@ def test_a_step_no_longer_than_half_the_foot_names_the_field(tmp_path):
          r"'limits\.bounds_deg\.q5' must be a list \[min, max\] of two numbers"),
         (BASE + "\n[limits.bounds_deg]\nq5 = -120\n",
          r"'limits\.bounds_deg\.q5' must be a list \[min, max\]"),
+        (BASE + "\n[joints]\nalpha_deg = -90\n", r"joints\.alpha_deg.*between 0 and 180"),
+        (BASE + "\n[joints]\nalpha_deg = 400\n", r"joints\.alpha_deg.*between 0 and 180"),
     ],
 )
 def test_bad_files_are_rejected_naming_file_and_field(tmp_path, text, pattern):
