@@ -462,7 +462,9 @@ def _arclength_walk(problem, options, data, out, history, stats, label, tag):
     N = out.y.size
     if path.reason:
         what = "continuation" if label == "walk" else label
-        reason = f"{what} stalled at s={path.v[N]:.4g}: arclength {path.reason}"
+        back = (f" after turning back at s={path.lam:.4g}"
+                if path.lam > float(path.v[N]) + 1e-3 else "")  # a fold in s: no way on
+        reason = f"{what} stalled at s={path.v[N]:.4g}{back}: arclength {path.reason}"
         return dataclasses.replace(out, y=path.v[:N], converged=False, reason=reason)
     sp, par = at(1.0)
     res, its = _stages(sp, path.at_one(), par[1], options, history, tag, [par[0]], par[2])
