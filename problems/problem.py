@@ -273,8 +273,17 @@ class Problem:
         Returns:
             (x (K, 2n), Q (K, n)).
         """
-        qa, dqa = neutral_motion(self, self.guess_info, K)
-        n = self.n
+        return self.motion_guess(*neutral_motion(self, self.guess_info, K))
+
+    def motion_guess(self, qa: np.ndarray, dqa: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """States and torques of a guess given by its joint angles ``qa`` and rates ``dqa``
+        (K, n): momenta p = M(q) qa', torques that hold each posture against gravity,
+        clipped to the box (``initial_guess``'s rule for any motion).
+
+        Returns:
+            (x (K, 2n), Q (K, n)).
+        """
+        K, n = qa.shape[0], self.n
         # one mapped call per function over the K nodes: M (n, K n) side by side, dV/dq (n, K)
         M = np.array(self.model.mass_matrix.map(K)(qa.T)).reshape(n, K, n)
         p = np.einsum("ikj,kj->ki", M, dqa)

@@ -56,17 +56,14 @@ SAMPLES = 201
 def perturbed_start(problem: Problem, amplitudes: np.ndarray) -> SolveResult:
     """The neutral guess with ``amplitudes`` (MODES, n) rad of sine modes added to every
     active joint, as a start for ``solve(..., guess=...)`` (a trajectory, no multipliers)."""
-    K, n, T = SAMPLES, problem.n, problem.duration
+    K, T = SAMPLES, problem.duration
     qa0, dqa0 = neutral_motion(problem, problem.guess_info, K)
     s = np.linspace(0.0, 1.0, K)
     m = np.arange(1, amplitudes.shape[0] + 1)
     qa = qa0 + np.sin(np.outer(s, m) * math.pi) @ amplitudes
     dqa = dqa0 + (np.cos(np.outer(s, m) * math.pi) * (m * math.pi / T)) @ amplitudes
-    M = np.array(problem.model.mass_matrix.map(K)(qa.T)).reshape(n, K, n)
-    p = np.einsum("ikj,kj->ki", M, dqa)
-    Q = np.array(problem.model.potential_gradient.map(K)(qa.T)).T
-    Q = np.clip(Q, -problem.torque_max, problem.torque_max)
-    sol = linear_solution(s * T, np.hstack([qa, p]), Q)
+    x, Q = problem.motion_guess(qa, dqa)
+    sol = linear_solution(s * T, x, Q)
     return SolveResult(problem.name, "multistart", True, "start", solution=sol)
 
 
