@@ -46,8 +46,8 @@ the minute before), and columns that are not in ``results.COLUMNS``.
 The log itself is rechecked with ``logs.recheck.recheck``: 'agrees', 'N disagree: names',
 or 'nothing to recheck: why' for a log with no motion or no evaluation (a run that failed
 before it had one; not a disagreement). 'agrees' says in brackets what it could not
-recheck: a coarse dynamic consistency, torques between nodes not rebuilt (PMP's closure,
-a log from before the ``interpolant`` record).
+recheck: a coarse dynamic consistency, torques between nodes not rebuilt (a method's
+closure, a log from before the ``interpolant`` record).
 
 Then DIR/results.parquet, when there is one, must hold the same table as results.csv
 (``parquet_recheck``: columns, rows, dtypes and values, floats bit for bit), on a line of

@@ -55,7 +55,7 @@ RECHECK_HELP = (
     "agree bit for bit), check that the samples' angles and rates are the method's logged "
     "nodes' interpolant and recompute the violations at the nodes, rebuild every torque "
     "sample from the nodes by the log's 'interpolant' record (tolerance 1e-12 of the "
-    "largest torque; not possible for PMP's closure or a log without the record, which "
+    "largest torque; not possible for a log without the record, which "
     "the output says), and re-simulate for the dynamic consistency (under the rebuilt "
     "torques, the evaluator's own integration: tolerance 1e-8 m; where they cannot be "
     "rebuilt, under straight lines between the samples: tolerance 1e-8 m plus 3x the "

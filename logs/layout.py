@@ -35,8 +35,11 @@ its torques between the /solver/nodes follow from them (``problems.interpolant``
   i): with h = span / N, k = min(max(floor(t / h), 0), N - 1) and s = t / h - k,
   Q(t) = sum_j l_j(s) Q[index[k][j]], l_j the Lagrange basis of the c_j;
 - kind 'linear' (SCP, a solution read back): numpy.interp through the nodes;
-- kind 'method' (PMP): the method's own closure, named by ``interpolation``; not
-  rebuildable from the log;
+- kind 'costate-law' (PMP): node times t, scaled costates w and their rates dw (K x 2n),
+  scale (xi_i nu_i), torque_max, eps: Q_i(t) = torque_max_i Sat_eps(w_{n+i}(t) /
+  scale_i) of eq. (39), w(t) the cubic Hermite spline of (t, w, dw);
+- kind 'method': a method's own closure, named by ``interpolation``; not rebuildable
+  from the log (PMP logs written before the costate law was recorded, 2026-12-25);
 
 each with a ``definition`` in words (logs written before 2026-12-25 have no such record).
 Attachment: the scenario file as it was read.

@@ -25,21 +25,22 @@ What is re-derived, and from what:
   the table's head says so.
 - From the nodes and the ``interpolant`` record (the solution's ``torque_rule``,
   ``problems.interpolant``: for collocation the scheme's piecewise Lagrange polynomials,
-  for SCP numpy.interp's straight lines): the torque at every fine-grid time, which must
-  be the logged /biped/torque sample, and for a piecewise Lagrange rule the times its
-  polynomials take the node torques, which must be the logged node times. So the judged
-  torques are tied to the solver's output too. Where the record says the torque is the
-  method's own closure (PMP: its costate law, eq. 39, through a spline of the costates
-  and their derivatives, which the log does not hold), or a log has no record (written
-  before it was added, 2026-12-25), the torques between nodes are not rebuilt: the
+  for SCP numpy.interp's straight lines, for PMP the control law of eq. (39) along a
+  cubic Hermite spline of the costates and their rates, which the record carries): the
+  torque at every fine-grid time, which must be the logged /biped/torque sample, and the
+  rule's node times (a piecewise Lagrange rule's polynomials, a costate law's nodes),
+  which must be the logged node times. So the judged torques are tied to the solver's
+  output too. Where the record says the torque is a method's own closure (no rule), or a
+  log has no record (written before it was added, 2026-12-25; PMP logs before the
+  costate law was added, the same day), the torques between nodes are not rebuilt: the
   logged samples are taken as they are, and the line above the verdict says so.
 - By re-simulation (``evaluator.resimulate``: interval by interval, DOP853 at 1e-10) from
   the scenario's initial state: the dynamic consistency (final heel's distance to its
   target), the final heel speed and the final state error (``evaluator.final_errors``).
   Where the torques were rebuilt (above), under those: the evaluator's own integration,
   over the same node intervals, of the same function, so the numbers come back bit for
-  bit and the tolerance is ``RESIM_FLOOR`` alone. Otherwise (PMP's closure, a log from
-  before the ``interpolant`` record) under the logged torque samples joined by straight
+  bit and the tolerance is ``RESIM_FLOOR`` alone. Otherwise (a method's closure, a log
+  from before the ``interpolant`` record) under the logged torque samples joined by straight
   lines, with the measured tolerance below. The run record's copies of energy_J, cost,
   max_violation and dyn_consistency, when they differ from the evaluation record's, get
   rows of their own.
@@ -115,7 +116,12 @@ import numpy as np
 from gaitbench.problems import GaitbenchError, Problem, Scenario, Solution
 from gaitbench.problems import evaluator as ev
 from gaitbench.problems.biped import BIP, GRAVITY
-from gaitbench.problems.interpolant import PiecewiseLagrange, TorqueRule, rule_from_record
+from gaitbench.problems.interpolant import (
+    CostateLaw,
+    PiecewiseLagrange,
+    TorqueRule,
+    rule_from_record,
+)
 from gaitbench.problems.scenario import parse_scenario
 
 from .errors import LogError
@@ -550,8 +556,9 @@ def _torque_rule(log: RunLog) -> tuple[TorqueRule | None, str]:
 
 def _torque_checks(log: RunLog, rule: TorqueRule, problem: Problem, nodes: _Nodes,
                    s: _Samples) -> list[Check]:
-    """The rows of the torques rebuilt by ``rule`` from the nodes: at the node times (a
-    piecewise Lagrange rule's own mesh) and at every fine-grid sample.
+    """The rows of the torques rebuilt by ``rule`` from the nodes: its node times against
+    the logged ones (a piecewise Lagrange rule's own mesh; a costate law's nodes) and the
+    torque at every fine-grid sample.
 
     Raises:
         RecheckError: the rule does not fit the nodes (it reads a node they lack).
@@ -570,6 +577,12 @@ def _torque_checks(log: RunLog, rule: TorqueRule, problem: Problem, nodes: _Node
                          TOLERANCES["time"].of(problem.duration),
                          f"worst of {at.size} interval nodes: interval {k}, local node "
                          f"{rule.local_nodes[j]:g}"))
+    elif isinstance(rule, CostateLaw):
+        diff = np.abs(np.asarray(rule.t) - nodes.t)
+        k = int(np.argmax(diff))
+        out.append(Check("interpolant node times (s)", float(nodes.t[k]), float(rule.t[k]),
+                         TOLERANCES["time"].of(problem.duration),
+                         f"worst of {len(rule.t)} costate nodes: node {k}"))
     rebuilt = np.array([np.asarray(torque(t), dtype=float).ravel() for t in s.t])
     out.append(_series("tau from the nodes", f"N m, active joints, {rule.kind}", s.Q,
                        rebuilt, s.t, TOLERANCES["interpolant"]))
@@ -705,6 +718,8 @@ def _rule_words(rule: TorqueRule) -> str:
     if isinstance(rule, PiecewiseLagrange):
         return (f"{rule.kind}, {rule.intervals} intervals, degree "
                 f"{len(rule.local_nodes) - 1}")
+    if isinstance(rule, CostateLaw):
+        return f"{rule.kind}, eq. 39 along a spline of {len(rule.t)} costates, eps {rule.eps:g}"
     return rule.kind
 
 

@@ -5,8 +5,12 @@ A method that joins its node torques by one of these rules gives the rule as
 ``Solution.torque_rule``, and its ``Solution.torque`` is ``rule.bind(t, Q)``: the same
 arithmetic on the same numbers, so anyone holding the nodes and the rule (a log's
 /solver/nodes and its ``interpolant`` record) rebuilds the torque at any time bit for bit.
-A method whose torque is its own closure (PMP's costate law through a spline of the
-costates and their derivatives, eqs. 37 and 39) has no rule: ``torque_rule`` is None.
+A method whose torque is its own closure with no rule here gives ``torque_rule`` None.
+
+- ``CostateLaw``: the maximum principle's control law (eq. 39) along a cubic Hermite
+  spline of the costates and their rates (eq. 37) at the nodes (PMP). The rule holds
+  those arrays itself; PMP's own torque function computes the same numbers (checked on
+  2001 times of Table I: equal to the last bit).
 
 - ``PiecewiseLagrange``: a uniform mesh of N intervals; on each, the Lagrange polynomial
   through the node torques at fixed local times (collocation: Hermite-Simpson's
@@ -210,7 +214,113 @@ class PiecewiseLinear:
         return {"kind": self.kind, "definition": _DEFINITIONS[1]}
 
 
-TorqueRule = PiecewiseLagrange | PiecewiseLinear
+TINY = 1.0e-200
+"""Added under the square roots of the saturation (as the PMP method's law adds it), so
+that its derivative exists at eps = 0."""
+
+
+class _CostateTorque:
+    """``CostateLaw.bind``'s function (a class, to pickle)."""
+
+    def __init__(self, law: CostateLaw):
+        from scipy.interpolate import CubicHermiteSpline
+
+        w, dw = np.asarray(law.w, dtype=float), np.asarray(law.dw, dtype=float)
+        self.n = w.shape[1] // 2
+        self.t_end = float(law.t[-1])
+        self.spline = CubicHermiteSpline(np.asarray(law.t, dtype=float), w, dw, axis=0)
+        self.scale = np.asarray(law.scale, dtype=float)
+        self.torque_max = np.asarray(law.torque_max, dtype=float)
+        self.eps2 = float(law.eps) ** 2
+
+    def __call__(self, t: float) -> np.ndarray:
+        w = self.spline(np.clip(t, 0.0, self.t_end))
+        x = w[self.n:] / self.scale
+        u = 0.5 * (np.sqrt((x + 1) ** 2 + self.eps2 + TINY)
+                   - np.sqrt((x - 1) ** 2 + self.eps2 + TINY))
+        return u * self.torque_max
+
+
+@dataclass(frozen=True)
+class CostateLaw:
+    """Torques of the maximum principle's control law (paper eq. 39) along costates joined
+    by a cubic Hermite spline: at time t (clipped to [0, t_end]), w(t) the spline through
+    the node costates ``w`` with the node rates ``dw`` (the costate equation (37) there),
+    x_i = w_{n+i}(t) / scale_i, and
+
+        Q_i(t) = torque_max_i Sat_eps(x_i),
+        Sat_eps(x) = (sqrt((x + 1)^2 + eps^2 + TINY) - sqrt((x - 1)^2 + eps^2 + TINY)) / 2,
+
+    the maximiser of the Pontryagin function over |Q_i| <= torque_max_i (exact saturation at
+    eps = 0, up to TINY). The costates are the PMP method's scaled ones (``Costate.w``);
+    scale_i = xi_i nu_i of eqs. (31) and (13). The node torques are not read: they are the
+    law at the nodes."""
+
+    t: tuple[float, ...]
+    """Node times (s), increasing: the solution's."""
+    w: tuple[tuple[float, ...], ...]
+    """(K, 2n) scaled costates at the nodes."""
+    dw: tuple[tuple[float, ...], ...]
+    """(K, 2n) their time derivatives (per second) at the nodes."""
+    scale: tuple[float, ...]
+    """(n,) xi_i nu_i."""
+    torque_max: tuple[float, ...]
+    """(n,) Q_max,i (N m)."""
+    eps: float = 0.0
+    """Smoothing of Sat (0: the exact law)."""
+
+    kind: ClassVar[str] = "costate-law"
+    """The name of this rule in a log's ``interpolant`` record."""
+
+    def __post_init__(self):
+        where = "CostateLaw"
+        t = np.asarray(self.t, dtype=float)
+        w, dw = np.asarray(self.w, dtype=float), np.asarray(self.dw, dtype=float)
+        n = len(self.scale)
+        if t.ndim != 1 or t.size < 2 or np.any(np.diff(t) <= 0) or not np.all(np.isfinite(t)):
+            raise InterpolantError(f"{where}.t: increasing finite times, at least 2")
+        if w.shape != (t.size, 2 * n) or dw.shape != w.shape:
+            raise InterpolantError(f"{where}.w, .dw: ({t.size}, {2 * n}) arrays, got "
+                                   f"{w.shape} and {dw.shape}")
+        if len(self.torque_max) != n or not all(
+                math.isfinite(v) and v > 0 for v in (*self.scale, *self.torque_max)):
+            raise InterpolantError(f"{where}.scale, .torque_max: {n} finite numbers > 0 each")
+        if not (math.isfinite(self.eps) and self.eps >= 0):
+            raise InterpolantError(f"{where}.eps = {self.eps!r}: a finite number >= 0")
+
+    @classmethod
+    def of(cls, t, w, dw, scale, torque_max, eps: float = 0.0) -> CostateLaw:
+        """The law of arrays (numpy or lists)."""
+        def rows(a):
+            return tuple(tuple(float(v) for v in r) for r in np.asarray(a, dtype=float))
+
+        return cls(tuple(float(v) for v in np.asarray(t, dtype=float)), rows(w), rows(dw),
+                   tuple(float(v) for v in np.ravel(scale)),
+                   tuple(float(v) for v in np.ravel(torque_max)), float(eps))
+
+    def bind(self, t, Q) -> Callable[[float], np.ndarray]:
+        """The torque function t -> (n,) (N m); ``t`` and ``Q`` (the solution's nodes) are
+        checked against the law's nodes but not read (the law has its own).
+
+        Raises:
+            InterpolantError: the nodes are not the law's (count or joints).
+        """
+        t, Q = _node_table(t, Q, "CostateLaw.bind")
+        if t.size != len(self.t) or Q.shape[1] != len(self.scale):
+            raise InterpolantError(f"CostateLaw.bind: the law has {len(self.t)} nodes of "
+                                   f"{len(self.scale)} joints, the solution {t.size} of "
+                                   f"{Q.shape[1]}")
+        return _CostateTorque(self)
+
+    def record(self) -> dict[str, Any]:
+        """The law as plain JSON values (a log's ``interpolant`` record)."""
+        return {"kind": self.kind, "t": list(self.t), "w": [list(r) for r in self.w],
+                "dw": [list(r) for r in self.dw], "scale": list(self.scale),
+                "torque_max": list(self.torque_max), "eps": self.eps,
+                "definition": _DEFINITIONS[2]}
+
+
+TorqueRule = PiecewiseLagrange | PiecewiseLinear | CostateLaw
 """A torque interpolant described without its method."""
 
 _DEFINITIONS = (
@@ -221,6 +331,10 @@ _DEFINITIONS = (
     "message in time order",
     "each joint's torque by numpy.interp(t, node times, node torques): straight lines "
     "between consecutive /solver/nodes messages, the first and last value held beyond them",
+    "w(t) = the cubic Hermite spline (scipy.interpolate.CubicHermiteSpline) through the "
+    "node costates w with node rates dw at times t, t clipped to [t[0], t[-1]]; n = "
+    "len(scale); x_i = w_{n+i}(t) / scale_i; Q_i(t) = torque_max_i (sqrt((x_i + 1)^2 + "
+    "eps^2 + 1e-200) - sqrt((x_i - 1)^2 + eps^2 + 1e-200)) / 2 (paper eq. 39)",
 )
 
 METHOD_CLOSURE = "method"
@@ -268,6 +382,13 @@ def rule_from_record(record: dict[str, Any], where: str) -> TorqueRule | None:
             return None
         if kind == PiecewiseLinear.kind:
             return PiecewiseLinear()
+        if kind == CostateLaw.kind:
+            fields = {k: record[k] for k in ("t", "w", "dw", "scale", "torque_max", "eps")}
+            try:
+                return CostateLaw.of(**fields)
+            except (TypeError, ValueError) as exc:
+                raise InterpolantError(f"{where}: the costate law's fields must be numbers "
+                                       f"and arrays of numbers ({exc})") from None
         if kind == PiecewiseLagrange.kind:
             span, intervals = record["span"], record["intervals"]
             nodes = record["local_nodes"]
@@ -285,5 +406,5 @@ def rule_from_record(record: dict[str, Any], where: str) -> TorqueRule | None:
         raise InterpolantError(text if text.startswith(where) else f"{where}: {text}") \
             from None
     raise InterpolantError(f"{where}: unknown kind {kind!r}; the kinds are "
-                           f"{PiecewiseLagrange.kind!r}, {PiecewiseLinear.kind!r} and "
-                           f"{METHOD_CLOSURE!r}")
+                           f"{PiecewiseLagrange.kind!r}, {PiecewiseLinear.kind!r}, "
+                           f"{CostateLaw.kind!r} and {METHOD_CLOSURE!r}")

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from .errors import InterpolantError
-from .interpolant import PiecewiseLagrange, PiecewiseLinear, TorqueRule
+from .interpolant import CostateLaw, PiecewiseLagrange, PiecewiseLinear, TorqueRule
 
 
 @dataclass(frozen=True)
@@ -38,7 +38,8 @@ class Solution:
     torque_rule: TorqueRule | None = None
     """``torque`` described without its method (``interpolant``): ``torque`` is
     ``torque_rule.bind(t, Q)``, so the nodes and the rule rebuild it (a log records the
-    rule); None when ``torque`` is the method's own closure (PMP's costate law)."""
+    rule; PMP's ``CostateLaw`` gives the same numbers as its own function); None when
+    ``torque`` is a method's own closure with no rule."""
 
     def __post_init__(self):
         t = np.asarray(self.t, dtype=float)
@@ -47,9 +48,10 @@ class Solution:
         if self.x.shape[0] != t.size or self.Q.shape[0] != t.size:
             raise ValueError("Solution.x and Solution.Q need one row per time node")
         rule = self.torque_rule
-        if not (rule is None or isinstance(rule, PiecewiseLagrange | PiecewiseLinear)):
-            raise InterpolantError(f"Solution.torque_rule = {rule!r}: a PiecewiseLagrange, "
-                                   "a PiecewiseLinear or None")
+        if not (rule is None
+                or isinstance(rule, PiecewiseLagrange | PiecewiseLinear | CostateLaw)):
+            raise InterpolantError(f"Solution.torque_rule = {type(rule).__name__}: a "
+                                   "PiecewiseLagrange, a PiecewiseLinear, a CostateLaw or None")
         if isinstance(rule, PiecewiseLagrange) and max(max(r) for r in rule.index) >= t.size:
             raise InterpolantError(f"Solution.torque_rule reads node "
                                    f"{max(max(r) for r in rule.index)}; the solution has "

@@ -9,6 +9,7 @@ from gaitbench.methods.collocation.interpolant import SchemeInterpolant
 from gaitbench.methods.collocation.schemes import scheme_table
 from gaitbench.problems import InterpolantError, Solution, linear_solution
 from gaitbench.problems.interpolant import (
+    CostateLaw,
     PiecewiseLagrange,
     PiecewiseLinear,
     lagrange_coefficients,
@@ -135,3 +136,44 @@ def test_a_bound_rule_pickles_with_its_values(scheme):
     back = pickle.loads(pickle.dumps(f))
     for s in np.linspace(0.0, t[-1], 41):
         assert np.array_equal(back(s), f(s))
+
+
+def _law(eps=0.0, K=9, n=2, seed=5):
+    rng = np.random.default_rng(seed)
+    t = np.linspace(0.0, 0.4, K)
+    return CostateLaw.of(t, rng.normal(scale=2.0, size=(K, 2 * n)),
+                         rng.normal(scale=5.0, size=(K, 2 * n)), [0.8, 1.2], [150.0, 90.0],
+                         eps)
+
+
+def test_the_costate_law_saturates_at_the_torque_box_and_is_linear_inside_it():
+    """Eq. (39) at eps = 0: Q_i = Q_max,i Sat(w_{n+i} / (xi_i nu_i)), at the nodes where
+    the spline passes through the node costates."""
+    law = _law()
+    f = law.bind(law.t, np.zeros((len(law.t), 2)))
+    w = np.asarray(law.w)
+    for k, t in enumerate(law.t):
+        x = w[k, 2:] / np.asarray(law.scale)
+        want = np.asarray(law.torque_max) * np.clip(x, -1.0, 1.0)
+        np.testing.assert_allclose(f(t), want, rtol=0, atol=1e-9)
+    # beyond the ends the costates are held
+    np.testing.assert_array_equal(f(-1.0), f(0.0))
+    np.testing.assert_array_equal(f(9.0), f(law.t[-1]))
+
+
+def test_the_costate_law_round_trips_through_its_record_bit_for_bit():
+    law = _law(eps=0.05)
+    back = rule_from_record(rule_record(law, "pmp"), "log")
+    assert back == law
+    f, g = law.bind(law.t, np.zeros((9, 2))), back.bind(law.t, np.zeros((9, 2)))
+    for t in np.linspace(0.0, 0.4, 57):
+        assert np.array_equal(f(t), g(t))
+
+
+def test_a_costate_law_that_does_not_fit_is_refused():
+    law = _law()
+    with pytest.raises(InterpolantError, match="the law has 9 nodes of 2 joints"):
+        law.bind(np.linspace(0, 0.4, 8), np.zeros((8, 2)))
+    record = dict(rule_record(law, "pmp"), dw=[[1.0, 2.0]] * 9)
+    with pytest.raises(InterpolantError, match=r"CostateLaw\.w, \.dw"):
+        rule_from_record(record, "log")

@@ -472,3 +472,24 @@ def test_lgr_torques_that_jump_at_mesh_points_re_simulate_exactly_when_rebuilt(t
     assert rc.disagreements == () and rc.torques_rebuilt
     for key in RESIMULATED:
         assert rows(rc)[key].difference == 0.0, key
+
+
+def test_pmp_torques_are_rebuilt_from_the_logged_costate_law_exactly(tmp_path):
+    """PMP's torque is eq. (39) along a cubic Hermite spline of its costates: the log's
+    'interpolant' record carries the costates, their rates and the law's data, and recheck
+    rebuilds all 2001 torque samples and the re-simulation bit for bit."""
+    from gaitbench.comparisons.specs import SPECS, build_options
+    from gaitbench.methods import solve
+
+    problem = Problem(paper_scenario("table1"))
+    start = solve(problem, "collocation", build_options(SPECS["collocation-paper"]),
+                  evaluate=False)
+    r = solve(problem, "pmp", build_options(SPECS["pmp"]), guess=start)
+    assert r.success
+    path = write_log(tmp_path / "pmp.mcap", problem, r)
+    assert read(path).metadata["interpolant"]["kind"] == "costate-law"
+    rc = recheck(read(path))
+    assert rc.disagreements == () and rc.torques_rebuilt
+    assert "costate-law" in rc.torques
+    for key in ("tau from the nodes", "interpolant node times", *RESIMULATED):
+        assert rows(rc)[key].difference == 0.0, key

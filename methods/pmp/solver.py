@@ -158,6 +158,7 @@ import numpy as np
 from scipy.interpolate import CubicHermiteSpline
 
 from gaitbench.problems.errors import GaitbenchError
+from gaitbench.problems.interpolant import CostateLaw
 from gaitbench.problems.problem import Problem
 from gaitbench.problems.result import Costate, Solution, SolveResult
 
@@ -551,4 +552,6 @@ def _trajectory(problem: Problem, sp: ShootingProblem, y: np.ndarray, par: np.nd
         return sysm.torque(spline(np.clip(tt, 0.0, t[-1])), eps)[0]
 
     x = np.array([problem.model.unscale_state(zz[: 2 * n]) for zz in Z])
-    return (Solution(t, x, Q, torque, "pmp"), Costate(t, w, "pmp"), quad)
+    # the same law written without the method, for a log's reader (problems.interpolant)
+    law = CostateLaw.of(t, w, dZ[:, 2 * n :], sysm.xi_nu, problem.torque_max, eps)
+    return (Solution(t, x, Q, torque, "pmp", law), Costate(t, w, "pmp"), quad)
