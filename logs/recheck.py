@@ -29,9 +29,10 @@ What is re-derived, and from what:
   cubic Hermite spline of the costates and their rates, which the record carries): the
   torque at every fine-grid time, which must be the logged /biped/torque sample, and the
   rule's node times (a piecewise Lagrange rule's polynomials, a costate law's nodes),
-  which must be the logged node times. So the judged torques are tied to the solver's
-  output too. Where the record says the torque is a method's own closure (no rule), or a
-  log has no record (written before it was added, 2026-12-25; PMP logs before the
+  which must be the logged node times, and a costate law's costates, which must be the
+  /biped/costate messages. So the judged torques are tied to the solver's output too.
+  Where the record says the torque is a method's own closure (no rule), or a log has no
+  record (written before it was added, 2026-12-25; PMP logs before the
   costate law was added, the same day), the torques between nodes are not rebuilt: the
   logged samples are taken as they are, and the line above the verdict says so.
 - By re-simulation (``evaluator.resimulate``: interval by interval, DOP853 at 1e-10) from
@@ -583,10 +584,26 @@ def _torque_checks(log: RunLog, rule: TorqueRule, problem: Problem, nodes: _Node
         out.append(Check("interpolant node times (s)", float(nodes.t[k]), float(rule.t[k]),
                          TOLERANCES["time"].of(problem.duration),
                          f"worst of {len(rule.t)} costate nodes: node {k}"))
+        out.append(_costate_check(log, rule))
     rebuilt = np.array([np.asarray(torque(t), dtype=float).ravel() for t in s.t])
     out.append(_series("tau from the nodes", f"N m, active joints, {rule.kind}", s.Q,
                        rebuilt, s.t, TOLERANCES["interpolant"]))
     return out
+
+
+def _costate_check(log: RunLog, rule: CostateLaw) -> Check:
+    """The law's costates against the /biped/costate topic (both copies of the method's
+    ``Costate.w``: equal, bit for bit, where the log was written)."""
+    name = "costates of the law = /biped/costate"
+    df = log.topics.get("/biped/costate")
+    law_w = np.asarray(rule.w, dtype=float)
+    cols = [f"w_{j + 1}" for j in range(law_w.shape[1])]
+    if df is None or len(df) != law_w.shape[0] or not set(cols) <= set(df.columns):
+        have = 0 if df is None else len(df)
+        return Check(f"{name} (messages)", float(have), float(law_w.shape[0]), 0.0,
+                     "the topic does not hold the law's nodes")
+    return _series(name, "scaled", df[cols].to_numpy(dtype=float), law_w,
+                   df["t"].to_numpy(dtype=float), TOLERANCES["interpolant"])
 
 
 def _verdict(violations: dict[str, Any], dyn: Any) -> str:

@@ -491,5 +491,20 @@ def test_pmp_torques_are_rebuilt_from_the_logged_costate_law_exactly(tmp_path):
     rc = recheck(read(path))
     assert rc.disagreements == () and rc.torques_rebuilt
     assert "costate-law" in rc.torques
-    for key in ("tau from the nodes", "interpolant node times", *RESIMULATED):
+    for key in ("tau from the nodes", "interpolant node times",
+                "costates of the law = /biped/costate", *RESIMULATED):
         assert rows(rc)[key].difference == 0.0, key
+    # a costate changed on the topic alone is named
+    def nudge(topic, data):
+        if topic != "/biped/costate":
+            return data
+        msg = json.loads(data)
+        if msg["t"] > 0.1 and not nudge.done:
+            msg["w"][5] += 1e-6
+            nudge.done = True
+        return json.dumps(msg).encode()
+
+    nudge.done = False
+    bad = copy_log(path, tmp_path / "nudged.mcap", data_crcs=True, transform=nudge)
+    assert recheck(read(bad)).disagreements == ("costates of the law = /biped/costate "
+                                                "(scaled)",)
