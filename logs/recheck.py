@@ -464,15 +464,15 @@ def _resimulated(problem: Problem, s: _Samples):
     return out[0], out[1], True, ""
 
 
-def _resimulated_rebuilt(problem: Problem, nodes: _Nodes, rule: TorqueRule):
-    """The end errors of the re-simulation under the torques ``rule`` rebuilds from the
-    nodes: the evaluator's own integration (``evaluator.resimulate``, interval by interval
-    over the nodes) of the function it integrated.
+def _resimulated_rebuilt(problem: Problem, nodes: _Nodes, rule: TorqueRule, torque):
+    """The end errors of the re-simulation under ``torque``, the torques ``rule`` rebuilds
+    from the nodes: the evaluator's own integration (``evaluator.resimulate``, interval by
+    interval over the nodes) of the function it integrated.
 
     Returns:
         (errors, ok, message).
     """
-    sol = Solution(nodes.t, nodes.x, nodes.Q, rule.bind(nodes.t, nodes.Q), rule.kind, rule)
+    sol = Solution(nodes.t, nodes.x, nodes.Q, torque, rule.kind, rule)
     _, x_end, ok, msg = ev.resimulate(problem, sol, nodes.t[-1:])
     return ev.final_errors(problem, x_end, ok), ok, msg
 
@@ -556,10 +556,10 @@ def _torque_rule(log: RunLog) -> tuple[TorqueRule | None, str]:
 
 
 def _torque_checks(log: RunLog, rule: TorqueRule, problem: Problem, nodes: _Nodes,
-                   s: _Samples) -> list[Check]:
+                   s: _Samples) -> tuple[list[Check], Any]:
     """The rows of the torques rebuilt by ``rule`` from the nodes: its node times against
     the logged ones (a piecewise Lagrange rule's own mesh; a costate law's nodes) and the
-    torque at every fine-grid sample.
+    torque at every fine-grid sample. Returns (rows, the rebuilt torque function).
 
     Raises:
         RecheckError: the rule does not fit the nodes (it reads a node they lack).
@@ -588,7 +588,7 @@ def _torque_checks(log: RunLog, rule: TorqueRule, problem: Problem, nodes: _Node
     rebuilt = np.array([np.asarray(torque(t), dtype=float).ravel() for t in s.t])
     out.append(_series("tau from the nodes", f"N m, active joints, {rule.kind}", s.Q,
                        rebuilt, s.t, TOLERANCES["interpolant"]))
-    return out
+    return out, torque
 
 
 def _costate_check(log: RunLog, rule: CostateLaw) -> Check:
@@ -633,14 +633,15 @@ def recheck(log: RunLog) -> Recheck:
     fom = ev.merits(problem, fine, s.Q, s.t)
 
     checks: list[Check] = []
-    rebuilt, rule = False, None
+    rebuilt, rule, torque = False, None, None
     if nodes is not None:
         node_checks, mesh = _node_checks(problem, nodes, s, logged_mesh)
         checks.extend(node_checks)
         mesh_origin = "recomputed from /solver/nodes"
         rule, torques = _torque_rule(log)
         if rule is not None:
-            checks.extend(_torque_checks(log, rule, problem, nodes, s))
+            torque_checks, torque = _torque_checks(log, rule, problem, nodes, s)
+            checks.extend(torque_checks)
             rebuilt = True
             torques = (f"rebuilt from /solver/nodes by the 'interpolant' record "
                        f"({_rule_words(rule)}) at all {len(s.t)} samples")
@@ -692,7 +693,7 @@ def recheck(log: RunLog) -> Recheck:
     scalar("single_support_pct", "%, P", fom["single_support_pct"], "speed")
 
     if rebuilt:
-        full, ok, msg = _resimulated_rebuilt(problem, nodes, rule)
+        full, ok, msg = _resimulated_rebuilt(problem, nodes, rule, torque)
         for key, unit, value in zip(RESIM_FLOOR, ("m", "m/s", "rad, rad/s"), full,
                                     strict=True):
             note = ("under the torques rebuilt from the nodes, the evaluator's own "

@@ -9,8 +9,9 @@ A method whose torque is its own closure with no rule here gives ``torque_rule``
 
 - ``CostateLaw``: the maximum principle's control law (eq. 39) along a cubic Hermite
   spline of the costates and their rates (eq. 37) at the nodes (PMP). The rule holds
-  those arrays itself; PMP's own torque function computes the same numbers (checked on
-  2001 times of Table I: equal to the last bit).
+  those arrays itself. PMP's torque is this rule; it gives what PMP's CasADi control law
+  of the spline gave before, to the last bit (3001 times on each of the five paper
+  scenarios PMP solves, 2026-12-25).
 
 - ``PiecewiseLagrange``: a uniform mesh of N intervals; on each, the Lagrange polynomial
   through the node torques at fixed local times (collocation: Hermite-Simpson's

@@ -38,8 +38,7 @@ class Solution:
     torque_rule: TorqueRule | None = None
     """``torque`` described without its method (``interpolant``): ``torque`` is
     ``torque_rule.bind(t, Q)``, so the nodes and the rule rebuild it (a log records the
-    rule; PMP's ``CostateLaw`` gives the same numbers as its own function); None when
-    ``torque`` is a method's own closure with no rule."""
+    rule); None when ``torque`` is a method's own closure with no rule."""
 
     def __post_init__(self):
         t = np.asarray(self.t, dtype=float)

@@ -155,7 +155,6 @@ import math
 import time
 
 import numpy as np
-from scipy.interpolate import CubicHermiteSpline
 
 from gaitbench.problems.errors import GaitbenchError
 from gaitbench.problems.interpolant import CostateLaw
@@ -544,14 +543,12 @@ def _trajectory(problem: Problem, sp: ShootingProblem, y: np.ndarray, par: np.nd
     t = tau * T_bar
     dZ = np.array(sysm.rhs.map(Z.shape[0])(Z.T, par)).T / T_bar
     w = Z[:, 2 * n :]
-    spline = CubicHermiteSpline(t, w, dZ[:, 2 * n :], axis=0)
     eps = float(par[0])
     Q = sysm.torque(w, eps)
-
-    def torque(tt: float) -> np.ndarray:
-        return sysm.torque(spline(np.clip(tt, 0.0, t[-1])), eps)[0]
-
     x = np.array([problem.model.unscale_state(zz[: 2 * n]) for zz in Z])
-    # the same law written without the method, for a log's reader (problems.interpolant)
+    # eq. (39) along a cubic Hermite spline of the costates, written without the method
+    # (problems.interpolant) so that a log's reader rebuilds it; it computes what
+    # sysm.torque of the spline did, to the last bit (checked on the five paper scenarios)
     law = CostateLaw.of(t, w, dZ[:, 2 * n :], sysm.xi_nu, problem.torque_max, eps)
+    torque = law.bind(t, Q)
     return (Solution(t, x, Q, torque, "pmp", law), Costate(t, w, "pmp"), quad)
